@@ -1,0 +1,70 @@
+"""Hysteretic normal law with a coefficient of rebound CR, paper eqs 8-9 (PFC2D user law)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from contact_laws.base import ContactBatch, History, NormalLaw, require_in_range
+
+
+class HystereticCR(NormalLaw):
+    r"""Incremental loading, secant unloading: the paper's rebound law (eqs 8-9, NOTES section 4).
+
+    .. math::
+        dF_n = K_n \, dU_n \quad \text{if } dU_n \ge 0 \quad \text{(loading, eq 8)}
+
+        F_n = CR \, K_n \, U_n \quad \text{if } dU_n < 0 \quad \text{(unloading, eq 9)}
+
+    On the first unloading step the force drops from K_n U_max to CR K_n U_max; the energy given
+    back along the secant is CR times the energy stored, so one isolated normal impact returns
+    (V_f/V_i)^2 = CR (eq 10; Re = sqrt(CR)).  The contact lasts
+    (pi/2) sqrt(m_eff/K_n) (1 + CR^(-1/2)): a quarter period of the loading spring plus a quarter
+    period of the softer unloading one.
+
+    Parameters
+    ----------
+    CR : coefficient of rebound in (0, 1] (CRd between particles, CRs with the substratum).
+    resolve_turning_point : bool, default True.
+        The step in which the overlap stops growing contains the force drop somewhere inside it;
+        applying the drop a whole step early or late is a first-order error in the impulse, hence
+        in (V_f/V_i)^2.  When True, the law predicts from the approach rate whether the overlap
+        peaks within the coming step, at the fraction phi = m_eff dU_n/dt / (F_n dt), and applies
+        the time-weighted force phi F_load + (1 - phi) CR K_n U_n for that one step.  False gives
+        the plain eqs 8-9 for comparison.
+
+    History per contact: ``force`` (the loading-branch F_n [N] of the previous step, the
+    starting point of eq 8's increment).
+    """
+
+    history_fields = ("force",)
+
+    def __init__(self, CR: float = 0.5, resolve_turning_point: bool = True) -> None:
+        self.CR = require_in_range("CR", CR, 0.0, 1.0, low_inclusive=False)
+        self.resolve_turning_point = bool(resolve_turning_point)
+
+    def get_params(self) -> dict[str, object]:
+        return {"CR": self.CR, "resolve_turning_point": self.resolve_turning_point}
+
+    def normal_force(self, batch: ContactBatch, history: History) -> tuple[np.ndarray, History]:
+        overlap = np.maximum(batch.overlap, 0.0)
+        secant = self.CR * batch.kn * overlap  # eq 9
+        loading = batch.overlap_increment >= 0.0
+        # eq 8, incremental from the previous force, never below the secant
+        loaded = np.maximum(history["force"] + batch.kn * batch.overlap_increment, secant)
+        force = np.where(loading, loaded, secant)
+        applied = force
+        if self.resolve_turning_point and self.CR < 1.0:
+            # velocity of approach left after one step under the loading force
+            kick = np.where(loading, loaded, 0.0) * batch.dt / batch.effective_mass
+            turns = loading & (batch.normal_rate > 0.0) & (kick > batch.normal_rate)
+            phi = np.where(turns, batch.normal_rate / np.where(turns, kick, 1.0), 1.0)
+            applied = np.where(turns, phi * loaded + (1.0 - phi) * secant, force)
+        return applied, {"force": force}
+
+    def stored_energy(self, batch: ContactBatch, normal_force: np.ndarray, history: History) -> np.ndarray:
+        # energy returned if unloaded now along the secant: CR K_n U^2 / 2
+        overlap = np.maximum(batch.overlap, 0.0)
+        return 0.5 * self.CR * batch.kn * overlap * overlap
+
+    def expected_energy_ratio(self) -> float:
+        return self.CR

@@ -1,0 +1,91 @@
+"""Broad phase: a Verlet list of candidate disc pairs and disc-wall pairs.
+
+Candidates are the pairs whose surfaces are closer than the ``skin`` [m].  The list stays valid
+until some disc has moved more than skin/2 since it was built (two discs closing on each other
+then close at most a skin), so it is rebuilt only then.  The pair search uses SciPy's
+``cKDTree.query_pairs`` (a k-d tree, O(N log N)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from pydem_edu.walls import WallArrays
+
+
+@dataclass
+class Candidates:
+    """Candidate pairs found by the broad phase.
+
+    disc_a, disc_b : (n,) disc rows of the particle pairs (disc_a < disc_b).
+    wall_disc, wall : (m,) disc rows and wall rows of the disc-wall pairs.
+    """
+
+    disc_a: np.ndarray
+    disc_b: np.ndarray
+    wall_disc: np.ndarray
+    wall: np.ndarray
+
+
+def pair_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """A unique int64 key per unordered pair (a, b) of rows < n."""
+    low, high = np.minimum(a, b), np.maximum(a, b)
+    return low.astype(np.int64) * n + high.astype(np.int64)
+
+
+class NeighbourList:
+    """Verlet list with skin [m]; ``rebuilds`` counts how often it was rebuilt."""
+
+    def __init__(self, skin: float) -> None:
+        self.skin = float(skin)
+        self.rebuilds = 0
+        self._reference: np.ndarray | None = None
+
+    def needs_rebuild(self, disc_positions: np.ndarray) -> bool:
+        """True if a disc has moved more than skin/2 since the last build (or none was built)."""
+        if self._reference is None or self._reference.shape != disc_positions.shape:
+            return True
+        moved = disc_positions - self._reference
+        return bool(np.max(moved[:, 0] ** 2 + moved[:, 1] ** 2, initial=0.0) > 0.25 * self.skin**2)
+
+    def invalidate(self) -> None:
+        """Force a rebuild at the next check (e.g. after a bond broke or walls changed)."""
+        self._reference = None
+
+    def build(
+        self,
+        disc_positions: np.ndarray,
+        radius: np.ndarray,
+        disc_body: np.ndarray,
+        disc_fixed: np.ndarray,
+        excluded_keys: np.ndarray,
+        walls: WallArrays,
+    ) -> Candidates:
+        """Candidate pairs for the current positions; records the positions as the reference."""
+        self._reference = disc_positions.copy()
+        self.rebuilds += 1
+        n = len(radius)
+        if n > 1:
+            tree = cKDTree(disc_positions)
+            pairs = tree.query_pairs(2.0 * float(radius.max()) + self.skin, output_type="ndarray")
+        else:
+            pairs = np.zeros((0, 2), dtype=np.int64)
+        a, b = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+        gap = np.hypot(*(disc_positions[a] - disc_positions[b]).T) - radius[a] - radius[b]
+        keep = (gap < self.skin) & (disc_body[a] != disc_body[b]) & ~(disc_fixed[a] & disc_fixed[b])
+        if excluded_keys.size:
+            keep &= ~np.isin(pair_keys(a, b, n), excluded_keys)
+        a, b = a[keep], b[keep]
+
+        if len(walls) and n:
+            wall_disc = np.repeat(np.arange(n), len(walls))
+            wall = np.tile(np.arange(len(walls)), n)
+            distance, _ = walls.distance(disc_positions[wall_disc], wall)
+            near = (distance - radius[wall_disc] < self.skin) & ~disc_fixed[wall_disc]
+            wall_disc, wall = wall_disc[near], wall[near]
+        else:
+            wall_disc = wall = np.zeros(0, dtype=np.int64)
+        return Candidates(a, b, wall_disc, wall)

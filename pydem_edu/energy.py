@@ -1,0 +1,74 @@
+"""The energy ledger: where the energy of a run is, and where it went.
+
+Stored (state) terms, all in J per metre of thickness:
+  kinetic_translation  sum m |v|^2 / 2       kinetic_rotation  sum I omega^2 / 2
+  gravitational        -sum m g.x  (zero at the origin)
+  strain_normal, strain_shear   energy the contact springs would give back if unloaded now
+  strain_bond                   energy in the cluster bonds
+Cumulative dissipation since the start:
+  dissipated_normal    hysteresis (HystereticCR, WaltonBraun) or dashpot (LinearDashpot)
+  dissipated_friction  Coulomb sliding (eq 6) and shear energy lost when contacts open
+  dissipated_damping   work of the damping forces (CundallLocalDamping, eq 7)
+  dissipated_bond      energy released by broken bonds
+Each contact's dissipation in a step is the work done on it, (F^{n-1} + F^n)/2 * (U^n - U^{n-1})
+for the normal spring and the same with -dU_s for the shear spring, minus the change of its
+stored energy.  ``residual`` = (stored + dissipated) - initial total: zero for exact
+bookkeeping, so its size measures the time-integration error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+STORED = ("kinetic_translation", "kinetic_rotation", "gravitational", "strain_normal", "strain_shear", "strain_bond")
+DISSIPATED = ("dissipated_normal", "dissipated_friction", "dissipated_damping", "dissipated_bond")
+
+
+@dataclass
+class EnergyLedger:
+    """Energy terms [J]; see the module docstring.  ``initial_total`` is set at the first step."""
+
+    kinetic_translation: float = 0.0
+    kinetic_rotation: float = 0.0
+    gravitational: float = 0.0
+    strain_normal: float = 0.0
+    strain_shear: float = 0.0
+    strain_bond: float = 0.0
+    dissipated_normal: float = 0.0
+    dissipated_friction: float = 0.0
+    dissipated_damping: float = 0.0
+    dissipated_bond: float = 0.0
+    initial_total: float | None = None
+
+    @property
+    def kinetic(self) -> float:
+        return self.kinetic_translation + self.kinetic_rotation
+
+    @property
+    def stored(self) -> float:
+        return sum(getattr(self, k) for k in STORED)
+
+    @property
+    def dissipated(self) -> float:
+        return sum(getattr(self, k) for k in DISSIPATED)
+
+    @property
+    def total(self) -> float:
+        """stored + dissipated: constant in exact arithmetic and time."""
+        return self.stored + self.dissipated
+
+    @property
+    def residual(self) -> float:
+        """total - initial total [J]."""
+        return 0.0 if self.initial_total is None else self.total - self.initial_total
+
+    def as_dict(self) -> dict[str, float]:
+        d = asdict(self)
+        d.update(kinetic=self.kinetic, stored=self.stored, dissipated=self.dissipated,
+                 total=self.total, residual=self.residual)
+        return d
+
+    def __str__(self) -> str:
+        rows = [f"{k:22s} {getattr(self, k): .6e} J" for k in STORED + DISSIPATED]
+        rows.append(f"{'residual':22s} {self.residual: .6e} J")
+        return "\n".join(rows)

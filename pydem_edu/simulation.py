@@ -1,0 +1,674 @@
+"""The Simulation: bodies + walls + contact models + integrator + damping, and the time loop.
+
+One time step, as data flowing one way (see docs/concepts.md):
+
+    body state --> disc world positions --> [Verlet list, rebuilt when needed]
+      --> narrow phase (overlap, normal, contact point, relative velocity per contact)
+      --> contact laws (forces from geometry + history arrays)
+      --> reduce to body forces and moments (np.bincount) + gravity --> damping
+      --> integrator (v, x, omega, theta) --> checks, energy ledger, recorders
+
+Every stage is a vectorized NumPy expression over arrays of discs or contacts.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time as wallclock
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from contact_laws.base import ContactBatch, series_stiffness
+from contact_laws.bond import Bond, BondBatch
+from contact_laws.coulomb import Coulomb
+from contact_laws.linear_elastic import LinearElastic
+from contact_laws.model import ContactModel
+from pydem_edu import timestep
+from pydem_edu.bodies.base import Body
+from pydem_edu.contacts.history import PairHistory
+from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
+from pydem_edu.damping import Damping, NoDamping
+from pydem_edu.energy import EnergyLedger
+from pydem_edu.errors import PreflightError, SimulationError
+from pydem_edu.integrators import Integrator, Leapfrog
+from pydem_edu.recorders import Recorder
+from pydem_edu.state import BodyArrays, assemble
+from pydem_edu.validation import require_in_range, require_positive, require_vector
+from pydem_edu.walls import Wall, WallArrays
+
+#: engine-kept history of every contact (beside the laws' own fields)
+_ENGINE_FIELDS = ("overlap", "applied_normal_force", "applied_shear_force", "stored_normal", "stored_shear")
+
+
+@dataclass
+class ContactArrays:
+    """The contacts in force at the last step (one row per contact).
+
+    body_a, body_b : body rows (body_b = -1 for a wall contact); wall : wall row or -1;
+    disc_a, disc_b : disc rows (disc_b = -1 for a wall); overlap [m]; normal_force,
+    shear_force [N]; normal (n, 2) unit vector from b (or the wall) to a; point (n, 2) [m].
+    """
+
+    body_a: np.ndarray
+    body_b: np.ndarray
+    wall: np.ndarray
+    disc_a: np.ndarray
+    disc_b: np.ndarray
+    overlap: np.ndarray
+    normal_force: np.ndarray
+    shear_force: np.ndarray
+    normal: np.ndarray
+    point: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.overlap.shape[0])
+
+    @property
+    def pairs(self) -> np.ndarray:
+        """(n, 2) body rows of each contact (-1 for a wall)."""
+        return np.column_stack([self.body_a, self.body_b])
+
+    @property
+    def is_wall(self) -> np.ndarray:
+        return self.wall >= 0
+
+
+class _ContactSet:
+    """Candidate pairs of one kind (particle-particle or particle-wall) and their history."""
+
+    def __init__(self, model: ContactModel) -> None:
+        self.model = model
+        self.history = PairHistory(model.history_fields + _ENGINE_FIELDS)
+        self.first = np.zeros(0, dtype=np.int64)  # disc rows
+        self.second = np.zeros(0, dtype=np.int64)  # disc rows (pairs) or wall rows (walls)
+        self.kn = self.ks = self.tan_friction = self.effective_mass = np.zeros(0)
+        self.radius_sum = self.smaller_radius = np.zeros(0)
+        self.stored = (0.0, 0.0)  # total stored normal and shear energy at the last step [J]
+        self.active = np.zeros(0, dtype=np.int64)  # rows in contact at the last step
+        self.last: dict[str, np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return len(self.first)
+
+
+class Simulation:
+    """A 2-D DEM simulation composed from its parts.
+
+    Parameters
+    ----------
+    bodies : the bodies (:class:`Disc`, :class:`Clump`, :class:`Cluster`).
+    walls : the fixed walls (:class:`Segment`, :class:`Arc`), default none.
+    particle_model : contact model between bodies (the paper's CRd), default
+        ``ContactModel(LinearElastic(), Coulomb())``.  Its ``bond`` joins cluster discs.
+    wall_model : contact model between a body and a wall (CRs), default ``particle_model``.
+    integrator : :class:`Leapfrog` (default, PFC's scheme) or :class:`VelocityVerlet`.
+    damping : :class:`NoDamping` (default) or :class:`CundallLocalDamping`.
+    gravity : (g_x, g_y) [m/s^2], default (0, -9.81).
+    dt : time step [s]; ``None`` chooses ``dt_safety`` x the stability limit.  A dt above the
+        stability limit is refused (PreflightError, with the limit in the message).
+    dt_safety : fraction of the stability limit for the automatic dt, in (0, 1], default 0.1
+        (about 30 steps per loading half of a contact, which keeps one impact's (V_f/V_i)^2
+        within 3 % of CR for the hysteretic laws; see docs/concepts.md).
+    skin : Verlet skin [m], default 0.4 x the mean disc radius.
+    track_energy : keep the energy ledger (``sim.energy``), default True (about 15 % slower).
+    max_overlap_fraction : stop with SimulationError when an overlap exceeds this fraction of
+        the smaller radius, in (0, 1], default 0.5.
+    initial_overlap_tolerance : refuse bodies that start overlapping by more than this
+        fraction of the smaller radius, in [0, 1), default 0.01.
+    max_self_weight_overlap : pre-flight limit on m g / K_n as a fraction of the radius, default
+        0.05 (the printed Table 1 stiffness gives about 40 and is refused).
+    recorders : observers called every k steps (:class:`~pydem_edu.recorders.Recorder`).
+    """
+
+    def __init__(
+        self,
+        bodies: Sequence[Body],
+        walls: Sequence[Wall] = (),
+        particle_model: ContactModel | None = None,
+        wall_model: ContactModel | None = None,
+        integrator: Integrator | None = None,
+        damping: Damping | None = None,
+        gravity: Sequence[float] = (0.0, -9.81),
+        dt: float | None = None,
+        dt_safety: float = 0.1,
+        skin: float | None = None,
+        track_energy: bool = True,
+        max_overlap_fraction: float = 0.5,
+        initial_overlap_tolerance: float = 0.01,
+        max_self_weight_overlap: float = 0.05,
+        recorders: Sequence[Recorder] = (),
+    ) -> None:
+        bodies = list(bodies)
+        if not bodies:
+            raise ValueError("bodies must contain at least one Body")
+        for k, body in enumerate(bodies):
+            if not isinstance(body, Body):
+                raise TypeError(f"bodies[{k}] must be a Disc, Clump or Cluster, got {body!r}")
+        self.walls = list(walls)
+        for k, wall in enumerate(self.walls):
+            if not isinstance(wall, Wall):
+                raise TypeError(f"walls[{k}] must be a Segment or Arc, got {wall!r}")
+        self.particle_model = particle_model or ContactModel(LinearElastic(), Coulomb())
+        self.wall_model = wall_model or self.particle_model
+        for name, model in (("particle_model", self.particle_model), ("wall_model", self.wall_model)):
+            if not isinstance(model, ContactModel):
+                raise TypeError(f"{name} must be a ContactModel, got {model!r}")
+        self.integrator = integrator or Leapfrog()
+        if not isinstance(self.integrator, Integrator):
+            raise TypeError(f"integrator must be an Integrator (Leapfrog(), VelocityVerlet()), got {self.integrator!r}")
+        self.damping = damping or NoDamping()
+        if not isinstance(self.damping, Damping):
+            raise TypeError(f"damping must be a Damping (NoDamping(), CundallLocalDamping(chi)), got {self.damping!r}")
+        self.gravity = require_vector("gravity", gravity)
+        self.track_energy = bool(track_energy)
+        self.max_overlap_fraction = require_in_range("max_overlap_fraction", max_overlap_fraction, 0.0, 1.0, low_inclusive=False)
+        initial_overlap_tolerance = require_in_range(
+            "initial_overlap_tolerance", initial_overlap_tolerance, 0.0, 1.0, high_inclusive=False
+        )
+        self.max_self_weight_overlap = require_positive("max_self_weight_overlap", max_self_weight_overlap)
+        dt_safety = require_in_range("dt_safety", dt_safety, 0.0, 1.0, low_inclusive=False)
+        self.recorders = list(recorders)
+
+        self.bodies, self.discs, self.bonds, bond_laws = assemble(bodies)
+        self._bond_laws: list[Bond] = [law or self.particle_model.bond for law in bond_laws]
+        self._wall_arrays = WallArrays.from_walls(self.walls)
+        self._has_offsets = bool(np.any(self.discs.offset != 0.0))
+        self._disc_fixed = self.bodies.fixed[self.discs.body]
+        self.skin = (
+            0.4 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
+        )
+        self._neighbours = NeighbourList(self.skin)
+        self._pairs = _ContactSet(self.particle_model)
+        self._wall_contacts = _ContactSet(self.wall_model)
+
+        self.time = 0.0
+        self.step_count = 0
+        self._increment_dt = 0.0  # dt of the displacement since the last force evaluation
+        self.energy = EnergyLedger()
+        self._damping_force = np.zeros((len(self.bodies), 2))
+        self._damping_moment = np.zeros(len(self.bodies))
+        self._potential = 0.0
+
+        self.preflight_report = timestep.analyse(
+            self.bodies.mass, self.bodies.inertia, self.bodies.reach, self.bodies.fixed,
+            self.discs.body, self.discs.radius, self.discs.kn, self.discs.ks,
+            self._wall_arrays.kn, self._wall_arrays.ks,
+            self.particle_model.stiffness_factor(), self.wall_model.stiffness_factor(),
+            float(np.hypot(*self.gravity)), len(self.bonds) > 0,
+        )
+        self.dt = dt_safety * self.preflight_report.stability_limit if dt is None else require_positive("dt", dt, "s")
+        if not math.isfinite(self.dt):
+            raise PreflightError("no mobile body: nothing to integrate (every body is fixed)")
+        self.preflight_report.dt = self.dt
+        timestep.check(self.preflight_report, self.dt, self.max_self_weight_overlap)
+
+        positions = self._disc_positions()
+        self._set_bond_rest_lengths(positions)
+        self._rebuild(positions)
+        self._check_initial_overlaps(positions, initial_overlap_tolerance)
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def contacts(self) -> ContactArrays:
+        """Contacts in force at the last force evaluation (particle pairs, then wall contacts)."""
+        parts = []
+        for contact_set, is_wall in ((self._pairs, False), (self._wall_contacts, True)):
+            last = contact_set.last
+            if not last:
+                continue
+            disc_a = contact_set.first[contact_set.active]
+            second = contact_set.second[contact_set.active]
+            parts.append(
+                dict(
+                    body_a=self.discs.body[disc_a],
+                    body_b=np.full(len(disc_a), -1) if is_wall else self.discs.body[second],
+                    wall=second if is_wall else np.full(len(disc_a), -1),
+                    disc_a=disc_a,
+                    disc_b=np.full(len(disc_a), -1) if is_wall else second,
+                    overlap=last["overlap"],
+                    normal_force=last["normal_force"],
+                    shear_force=last["shear_force"],
+                    normal=last["normal"],
+                    point=last["point"],
+                )
+            )
+        if not parts:
+            empty = np.zeros(0)
+            ints = np.zeros(0, dtype=np.int64)
+            return ContactArrays(ints, ints, ints, ints, ints, empty, empty, empty, np.zeros((0, 2)), np.zeros((0, 2)))
+        return ContactArrays(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
+
+    @property
+    def disc_positions(self) -> np.ndarray:
+        """World positions (n_discs, 2) of every disc [m]."""
+        return self._disc_positions()
+
+    def step(self) -> None:
+        """Advance by one time step dt."""
+        velocity_before = self.bodies.velocity.copy() if self.track_energy else None
+        omega_before = self.bodies.angular_velocity.copy() if self.track_energy else None
+        self.integrator.step(self.bodies, self._compute_forces, self.dt)
+        self.time += self.dt
+        self.step_count += 1
+        self._check_finite()
+        if self.track_energy:
+            self._update_energy(velocity_before, omega_before)
+        for recorder in self.recorders:
+            if self.step_count % recorder.every == 0:
+                recorder(self)
+
+    def run(
+        self,
+        duration: float | None = None,
+        *,
+        steps: int | None = None,
+        until: Callable[[Simulation], bool] | None = None,
+        check_every: int = 100,
+        progress: bool = False,
+        max_duration: float | None = None,
+    ) -> Simulation:
+        """Run for ``duration`` [s] or ``steps`` steps, or until ``until(sim)`` is True.
+
+        ``until`` is evaluated every ``check_every`` steps; with ``until`` alone, give
+        ``max_duration`` [s] as a guard (a TimeoutError-free stop: the run just ends there).
+        ``progress=True`` prints a bar with simulated time and ETA to stderr.
+        """
+        if duration is None and steps is None and until is None:
+            raise ValueError("run needs duration [s], steps, or until=callable")
+        target_steps = None
+        if duration is not None:
+            target_steps = round(require_positive("duration", duration, "s") / self.dt)
+        if steps is not None:
+            target_steps = int(steps) if target_steps is None else min(target_steps, int(steps))
+        if max_duration is not None:
+            guard = round(require_positive("max_duration", max_duration, "s") / self.dt)
+            target_steps = guard if target_steps is None else min(target_steps, guard)
+        start_step, start_wall = self.step_count, wallclock.perf_counter()
+        bar = _ProgressBar(self, target_steps) if progress else None
+        done = 0
+        while target_steps is None or done < target_steps:
+            self.step()
+            done += 1
+            if done % check_every == 0:
+                if bar is not None:
+                    bar.update(done, wallclock.perf_counter() - start_wall)
+                if until is not None and until(self):
+                    break
+        if bar is not None:
+            bar.finish(self.step_count - start_step, wallclock.perf_counter() - start_wall)
+        return self
+
+    def kinetic_energy(self) -> float:
+        """Kinetic energy [J] of the stored velocities (translation + rotation)."""
+        b = self.bodies
+        return float(0.5 * np.sum(b.mass[:, None] * b.velocity**2 * (~b.fixed)[:, None])
+                     + 0.5 * np.sum(b.inertia * b.angular_velocity**2 * ~b.fixed))
+
+    def remove_walls(self, indices: Sequence[int]) -> None:
+        """Delete walls (e.g. the box around a settled mass); their contacts vanish."""
+        drop = set(int(i) for i in indices)
+        self.walls = [w for k, w in enumerate(self.walls) if k not in drop]
+        self._wall_arrays = WallArrays.from_walls(self.walls)
+        self._wall_contacts = _ContactSet(self.wall_model)
+        self._rebuild(self._disc_positions())
+
+    def __repr__(self) -> str:
+        return (
+            f"Simulation({len(self.bodies)} bodies, {len(self.discs)} discs, {len(self.bonds)} bonds, "
+            f"{len(self.walls)} walls, dt={self.dt:.3g} s, t={self.time:.4g} s)"
+        )
+
+    # ------------------------------------------------------------------ geometry
+    def _disc_positions(self) -> np.ndarray:
+        body = self.discs.body
+        if not self._has_offsets:
+            return self.bodies.position[body]
+        return self.bodies.position[body] + self._disc_arms()
+
+    def _disc_arms(self) -> np.ndarray:
+        """Disc centres relative to their body's centre of mass, in world axes (n_discs, 2)."""
+        if not self._has_offsets:
+            return np.zeros((len(self.discs), 2))
+        angle = self.bodies.angle[self.discs.body]
+        c, s = np.cos(angle), np.sin(angle)
+        off = self.discs.offset
+        return np.column_stack([c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]])
+
+    def _set_bond_rest_lengths(self, positions: np.ndarray) -> None:
+        a, b = self.bonds.disc_a, self.bonds.disc_b
+        distance = np.hypot(*(positions[a] - positions[b]).T)
+        self.bonds.rest_overlap = self.discs.radius[a] + self.discs.radius[b] - distance
+
+    def _rebuild(self, positions: np.ndarray) -> None:
+        n = len(self.discs)
+        excluded = pair_keys(self.bonds.disc_a, self.bonds.disc_b, n)
+        candidates = self._neighbours.build(
+            positions, self.discs.radius, self.discs.body, self._disc_fixed, excluded, self._wall_arrays
+        )
+        d, b = self.discs, self.bodies
+        w_body = b.inverse_mass  # for effective masses
+        for contact_set, first, second, is_wall in (
+            (self._pairs, candidates.disc_a, candidates.disc_b, False),
+            (self._wall_contacts, candidates.wall_disc, candidates.wall, True),
+        ):
+            if is_wall:
+                keys = first.astype(np.int64) * len(self._wall_arrays) + second
+            else:
+                keys = pair_keys(first, second, n)
+            contact_set.history.remap(keys)
+            contact_set.first, contact_set.second = first, second
+            if is_wall:
+                walls = self._wall_arrays
+                contact_set.kn = series_stiffness(d.kn[first], walls.kn[second])
+                contact_set.ks = series_stiffness(d.ks[first], walls.ks[second])
+                contact_set.tan_friction = walls.tan_friction[second]  # the wall's delta replaces phi_m
+                contact_set.effective_mass = 1.0 / w_body[d.body[first]]
+                contact_set.radius_sum = d.radius[first]
+                contact_set.smaller_radius = d.radius[first]
+            else:
+                contact_set.kn = series_stiffness(d.kn[first], d.kn[second])
+                contact_set.ks = series_stiffness(d.ks[first], d.ks[second])
+                contact_set.tan_friction = np.minimum(d.tan_friction[first], d.tan_friction[second])  # eq 3
+                contact_set.effective_mass = 1.0 / (w_body[d.body[first]] + w_body[d.body[second]])
+                contact_set.radius_sum = d.radius[first] + d.radius[second]
+                contact_set.smaller_radius = np.minimum(d.radius[first], d.radius[second])
+
+    def _check_initial_overlaps(self, positions: np.ndarray, tolerance: float) -> None:
+        for contact_set, is_wall in ((self._pairs, False), (self._wall_contacts, True)):
+            overlap, _, _ = self._separation(contact_set, positions, is_wall)
+            if is_wall:
+                smaller = self.discs.radius[contact_set.first]
+            else:
+                smaller = np.minimum(self.discs.radius[contact_set.first], self.discs.radius[contact_set.second])
+            bad = np.flatnonzero(overlap > tolerance * smaller)
+            if bad.size:
+                k = bad[np.argmax(overlap[bad] / smaller[bad])]
+                body_a = int(self.discs.body[contact_set.first[k]])
+                other = (f"wall {int(contact_set.second[k])}" if is_wall
+                         else f"body {int(self.discs.body[contact_set.second[k]])}")
+                raise ValueError(
+                    f"bodies start overlapping: body {body_a} and {other} overlap by {overlap[k]:.4g} m = "
+                    f"{overlap[k] / smaller[k]:.3g} of the smaller radius (allowed: initial_overlap_tolerance = "
+                    f"{tolerance:g}); {bad.size} such pair(s)"
+                )
+
+    def _separation(
+        self, contact_set: _ContactSet, positions: np.ndarray, is_wall: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signed overlap, centre distance and unit normal (towards the first disc) of every candidate."""
+        first = contact_set.first
+        if is_wall:
+            distance, normal = self._wall_arrays.distance(positions[first], contact_set.second)
+        else:
+            offset = positions[first] - positions[contact_set.second]
+            distance = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
+            normal = offset / np.where(distance > 0.0, distance, 1.0)[:, None]
+        return contact_set.radius_sum - distance, distance, normal
+
+    # ------------------------------------------------------------------ forces
+    def _compute_forces(self, state: BodyArrays) -> tuple[np.ndarray, np.ndarray]:
+        positions = self._disc_positions()
+        if self._neighbours.needs_rebuild(positions):
+            self._rebuild(positions)
+        arms = self._disc_arms()
+        pieces = [
+            self._contact_forces(self._pairs, positions, arms, is_wall=False),
+            self._contact_forces(self._wall_contacts, positions, arms, is_wall=True),
+        ]
+        if len(self.bonds):
+            pieces.append(self._bond_forces(positions, arms))
+        bodies = np.concatenate([p[0] for p in pieces])
+        n = len(state)
+        force = np.zeros((n, 2))
+        force[:, 0] = np.bincount(bodies, weights=np.concatenate([p[1] for p in pieces]), minlength=n)
+        force[:, 1] = np.bincount(bodies, weights=np.concatenate([p[2] for p in pieces]), minlength=n)
+        moment = np.bincount(bodies, weights=np.concatenate([p[3] for p in pieces]), minlength=n).astype(float)
+        mobile = ~state.fixed
+        force += state.mass[:, None] * self.gravity * mobile[:, None]
+        if self.track_energy:
+            self._potential = -float(np.sum(state.mass[mobile] * (state.position[mobile] @ self.gravity)))
+        damped_force, damped_moment = self.damping.apply(force, moment, state.velocity, state.angular_velocity)
+        if self.track_energy:
+            self._damping_force = damped_force - force
+            self._damping_moment = damped_moment - moment
+        self._increment_dt = self.dt
+        return damped_force, damped_moment
+
+    def _relative_velocity(self, disc_a: np.ndarray, arm_a: np.ndarray, disc_b: np.ndarray | None,
+                           arm_b: np.ndarray | None) -> np.ndarray:
+        """Velocity of body a's material point at the contact minus body b's (0 for a wall)."""
+        b = self.bodies
+        body_a = self.discs.body[disc_a]
+        w = b.angular_velocity[body_a]
+        v = b.velocity[body_a] + np.column_stack([-w * arm_a[:, 1], w * arm_a[:, 0]])
+        if disc_b is not None:
+            body_b = self.discs.body[disc_b]
+            w = b.angular_velocity[body_b]
+            v = v - b.velocity[body_b] - np.column_stack([-w * arm_b[:, 1], w * arm_b[:, 0]])
+        return v
+
+    def _contact_forces(self, contact_set: _ContactSet, positions: np.ndarray, arms: np.ndarray, is_wall: bool):
+        """Forces of one contact set; returns (body rows, f_x, f_y, moment) contributions."""
+        overlap_all, _, normal_all = self._separation(contact_set, positions, is_wall)
+        active = np.flatnonzero(overlap_all > 0.0)
+        history = contact_set.history
+        previous = history.gather(active)
+        first = contact_set.first[active]
+        second = contact_set.second[active]
+        overlap = overlap_all[active]
+        normal = normal_all[active]
+        radius_a = self.discs.radius[first]
+        # contact point: mid-way through the overlap; arms from each body's centre of mass
+        to_point = -normal * (radius_a - 0.5 * overlap)[:, None]
+        arm_a = arms[first] + to_point
+        point = positions[first] + to_point
+        if is_wall:
+            arm_b = None
+            relative = self._relative_velocity(first, arm_a, None, None)
+        else:
+            arm_b = point - (positions[second] - arms[second])
+            relative = self._relative_velocity(first, arm_a, second, arm_b)
+        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+        batch = ContactBatch(
+            overlap=overlap,
+            overlap_increment=overlap - np.maximum(previous["overlap"], 0.0),
+            normal_rate=-np.einsum("ij,ij->i", relative, normal),
+            shear_increment=np.einsum("ij,ij->i", relative, tangent) * self._increment_dt,
+            kn=contact_set.kn[active],
+            ks=contact_set.ks[active],
+            tan_friction=contact_set.tan_friction[active],
+            effective_mass=contact_set.effective_mass[active],
+            dt=self.dt,
+        )
+        normal_force, shear_force, new_history = contact_set.model.forces(batch, previous)
+        if np.any(overlap > self.max_overlap_fraction * contact_set.smaller_radius[active]):
+            self._overlap_error(overlap, first, second, is_wall)
+        new_history["overlap"] = overlap
+        new_history["applied_normal_force"] = normal_force
+        new_history["applied_shear_force"] = shear_force
+        if self.track_energy:
+            stored_n, stored_s = contact_set.model.stored_energy(batch, normal_force, shear_force, new_history)
+            new_history["stored_normal"], new_history["stored_shear"] = stored_n, stored_s
+            self._book_contact_energy(contact_set, overlap_all, active, batch, normal_force, shear_force,
+                                      previous, stored_n, stored_s)
+        else:
+            new_history["stored_normal"] = new_history["stored_shear"] = np.zeros(len(active))
+        history.scatter(active, new_history)
+        # keep the signed overlap (the gap, < 0) of every candidate: the ledger's work at the
+        # step a contact closes or opens then uses the true displacement
+        history.data["overlap"] = np.where(np.isfinite(overlap_all), overlap_all, 0.0)
+        contact_set.active = active
+        contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
+                            "normal": normal, "point": point}
+
+        force = normal * normal_force[:, None] + tangent * shear_force[:, None]
+        moment_a = arm_a[:, 0] * force[:, 1] - arm_a[:, 1] * force[:, 0]
+        body_a = self.discs.body[first]
+        if is_wall:
+            return body_a, force[:, 0], force[:, 1], moment_a
+        moment_b = -(arm_b[:, 0] * force[:, 1] - arm_b[:, 1] * force[:, 0])
+        body_b = self.discs.body[second]
+        return (np.concatenate([body_a, body_b]), np.concatenate([force[:, 0], -force[:, 0]]),
+                np.concatenate([force[:, 1], -force[:, 1]]), np.concatenate([moment_a, moment_b]))
+
+    def _overlap_error(self, overlap: np.ndarray, first: np.ndarray, second: np.ndarray, is_wall: bool) -> None:
+        smaller = self.discs.radius[first] if is_wall else np.minimum(self.discs.radius[first], self.discs.radius[second])
+        ratio = overlap / smaller
+        k = int(np.argmax(ratio))
+        other = f"wall {int(second[k])}" if is_wall else f"body {int(self.discs.body[second[k]])}"
+        raise SimulationError(
+            f"overlap of {overlap[k]:.4g} m = {ratio[k]:.3g} of the radius between body "
+            f"{int(self.discs.body[first[k]])} and {other} exceeds max_overlap_fraction = "
+            f"{self.max_overlap_fraction:g}: contacts too soft for these speeds, or dt too large",
+            step=self.step_count, time=self.time, body=int(self.discs.body[first[k]]),
+        )
+
+    def _book_contact_energy(self, contact_set, overlap_all, active, batch, normal_force, shear_force,
+                             previous, stored_n, stored_s) -> None:
+        """Dissipation of this step = work done on the contacts - change of their stored energy."""
+        data = contact_set.history.data
+        # normal work over every candidate that was or is in contact (opened contacts included)
+        old_force = data["applied_normal_force"]
+        new_force = np.zeros(len(overlap_all))
+        new_force[active] = normal_force
+        was_or_is = (old_force != 0.0) | (new_force != 0.0)
+        # past an open wall end the distance is undefined (inf): count no work there
+        overlap_now = np.where(np.isfinite(overlap_all), overlap_all, data["overlap"])
+        work_n = 0.5 * np.sum((old_force[was_or_is] + new_force[was_or_is])
+                              * (overlap_now[was_or_is] - data["overlap"][was_or_is]))
+        work_s = -0.5 * np.sum((previous["applied_shear_force"] + shear_force) * batch.shear_increment)
+        stored_n_old, stored_s_old = float(np.sum(data["stored_normal"])), float(np.sum(data["stored_shear"]))
+        stored_n_new, stored_s_new = float(np.sum(stored_n)), float(np.sum(stored_s))
+        self.energy.dissipated_normal += work_n - (stored_n_new - stored_n_old)
+        self.energy.dissipated_friction += work_s - (stored_s_new - stored_s_old)
+        contact_set.stored = (stored_n_new, stored_s_new)
+
+    def _bond_forces(self, positions: np.ndarray, arms: np.ndarray):
+        bonds = self.bonds
+        a, b = bonds.disc_a, bonds.disc_b
+        offset = positions[a] - positions[b]
+        distance = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
+        normal = offset / distance[:, None]
+        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+        overlap = self.discs.radius[a] + self.discs.radius[b] - distance
+        to_point = -normal * (self.discs.radius[a] - 0.5 * overlap)[:, None]
+        point = positions[a] + to_point
+        arm_a = arms[a] + to_point
+        arm_b = point - (positions[b] - arms[b])
+        relative = self._relative_velocity(a, arm_a, b, arm_b)
+        body_a, body_b = self.discs.body[a], self.discs.body[b]
+        batch = BondBatch(
+            stretch=overlap - bonds.rest_overlap,
+            shear_increment=np.einsum("ij,ij->i", relative, tangent) * self._increment_dt,
+            rotation_increment=(self.bodies.angular_velocity[body_a] - self.bodies.angular_velocity[body_b]) * self._increment_dt,
+            kn=bonds.kn, ks=bonds.ks, radius=bonds.radius,
+        )
+        normal_force = np.empty(len(bonds))
+        shear_force = np.empty(len(bonds))
+        moment = np.empty(len(bonds))
+        intact = np.empty(len(bonds), dtype=bool)
+        stored = np.zeros(len(bonds))
+        for k, law in enumerate(self._bond_laws):
+            rows = np.flatnonzero(bonds.law == k) if len(self._bond_laws) > 1 else slice(None)
+            sub = batch if len(self._bond_laws) == 1 else BondBatch(**{f: getattr(batch, f)[rows] for f in batch.__dataclass_fields__})
+            fn, fs, m, ok, history = law.bond_forces(sub, {"shear_force": bonds.shear_force[rows], "moment": bonds.moment[rows]})
+            normal_force[rows], shear_force[rows], moment[rows], intact[rows] = fn, fs, m, ok
+            bonds.shear_force[rows], bonds.moment[rows] = history["shear_force"], history["moment"]
+            if self.track_energy:
+                stored[rows] = law.stored_energy(sub, fn, fs, m)
+        if self.track_energy:
+            self._book_bond_energy(batch, normal_force, shear_force, moment, stored, intact)
+        force = normal * normal_force[:, None] + tangent * shear_force[:, None]
+        moment_a = arm_a[:, 0] * force[:, 1] - arm_a[:, 1] * force[:, 0] + moment
+        moment_b = -(arm_b[:, 0] * force[:, 1] - arm_b[:, 1] * force[:, 0]) - moment
+        result = (np.concatenate([body_a, body_b]), np.concatenate([force[:, 0], -force[:, 0]]),
+                  np.concatenate([force[:, 1], -force[:, 1]]), np.concatenate([moment_a, moment_b]))
+        if not np.all(intact):
+            self.broken_bonds += int(np.sum(~intact))
+            bonds.keep(intact)
+            if self.track_energy:
+                self._bond_state = {k: v[intact] for k, v in self._bond_state.items()}
+            self._neighbours.invalidate()  # the freed pairs become ordinary contacts
+        return result
+
+    broken_bonds = 0
+
+    def _book_bond_energy(self, batch: BondBatch, normal_force, shear_force, moment, stored, intact) -> None:
+        state = getattr(self, "_bond_state", None)
+        if state is None or len(state["normal_force"]) != len(normal_force):
+            state = {"normal_force": np.zeros(len(normal_force)), "shear_force": np.zeros(len(normal_force)),
+                     "moment": np.zeros(len(normal_force)), "stretch": batch.stretch.copy(), "stored": stored.copy()}
+        # work done on the bonds by the bodies in this step (trapezoid rule)
+        work = 0.5 * np.sum((state["normal_force"] + normal_force) * (batch.stretch - state["stretch"]))
+        work -= 0.5 * np.sum((state["shear_force"] + shear_force) * batch.shear_increment)
+        work -= 0.5 * np.sum((state["moment"] + moment) * batch.rotation_increment)
+        self.energy.strain_bond = float(np.sum(stored[intact]))
+        released = float(np.sum(stored[~intact]))
+        # energy of the springs that just broke is released (booked as bond dissipation)
+        self.energy.dissipated_bond += released + work - (float(np.sum(stored)) - float(np.sum(state["stored"])))
+        self._bond_state = {"normal_force": normal_force, "shear_force": shear_force, "moment": moment,
+                            "stretch": batch.stretch, "stored": stored}
+
+    # ------------------------------------------------------------------ checks and energy
+    def _check_finite(self) -> None:
+        b = self.bodies
+        total = float(np.sum(b.position)) + float(np.sum(b.velocity)) + float(np.sum(b.angular_velocity))
+        if math.isfinite(total):
+            return
+        bad = ~(np.all(np.isfinite(b.position), axis=1) & np.all(np.isfinite(b.velocity), axis=1)
+                & np.isfinite(b.angular_velocity))
+        body = int(np.flatnonzero(bad)[0])
+        raise SimulationError(
+            f"body {body} has a non-finite position or velocity (position={b.position[body]}, "
+            f"velocity={b.velocity[body]}); {int(bad.sum())} bodies affected",
+            step=self.step_count, time=self.time, body=body,
+        )
+
+    def _update_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> None:
+        b = self.bodies
+        if self.integrator.velocities_at_half_step:
+            velocity = 0.5 * (velocity_before + b.velocity)
+            omega = 0.5 * (omega_before + b.angular_velocity)
+        else:
+            velocity, omega = b.velocity, b.angular_velocity
+        mobile = ~b.fixed
+        e = self.energy
+        e.kinetic_translation = float(0.5 * np.sum(b.mass[mobile, None] * velocity[mobile] ** 2))
+        e.kinetic_rotation = float(0.5 * np.sum(b.inertia[mobile] * omega[mobile] ** 2))
+        e.gravitational = self._potential
+        e.strain_normal = self._pairs.stored[0] + self._wall_contacts.stored[0]
+        e.strain_shear = self._pairs.stored[1] + self._wall_contacts.stored[1]
+        e.dissipated_damping -= self.dt * float(
+            np.sum(self._damping_force * velocity) + np.sum(self._damping_moment * omega)
+        )
+        if e.initial_total is None:
+            # the first step's ledger (time dt/2 for leapfrog) fixes the reference
+            e.initial_total = e.total
+
+
+class _ProgressBar:
+    """A one-line text progress bar on stderr: steps, simulated time, wall time and ETA."""
+
+    def __init__(self, sim: Simulation, total_steps: int | None) -> None:
+        self.sim, self.total, self.last_print = sim, total_steps, -1.0
+
+    def update(self, done: int, elapsed: float) -> None:
+        if elapsed - self.last_print < 0.5:
+            return
+        self.last_print = elapsed
+        if self.total:
+            fraction = done / self.total
+            eta = elapsed * (1.0 - fraction) / max(fraction, 1e-12)
+            bar = "#" * int(30 * fraction)
+            text = f"[{bar:<30s}] {100 * fraction:5.1f}%  t = {self.sim.time:.4g} s  ETA {eta:6.1f} s"
+        else:
+            text = f"step {self.sim.step_count}  t = {self.sim.time:.4g} s  elapsed {elapsed:6.1f} s"
+        sys.stderr.write("\r" + text)
+        sys.stderr.flush()
+
+    def finish(self, steps: int, elapsed: float) -> None:
+        rate = steps / elapsed if elapsed > 0 else float("inf")
+        sys.stderr.write(f"\r{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)" + " " * 20 + "\n")

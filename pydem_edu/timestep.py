@@ -1,0 +1,113 @@
+r"""Time step: the stability limit, the automatic choice, and the pre-flight check.
+
+For a contact of stiffness K between bodies whose inverse effective masses are
+:math:`w_i = 1/m_i + \rho_i^2 / I_i` (rho_i the body's reach: the largest distance from its
+centre of mass to a disc edge, so w covers the rotation a tangential or off-centre force
+excites; w = 3/m for a disc), the highest contact frequency is
+:math:`\omega = \sqrt{f K (w_i + w_j)}`, f the normal law's stiffness factor (1/CR for
+Walton-Braun's unloading branch).  The explicit schemes are stable for dt < 2/omega; the
+automatic time step is ``safety`` times the smallest of these limits over the kinds of contact
+present (particle-particle, particle-wall, bonds).
+
+A contact lasts about T = pi sqrt(m_eff / K_n).  The pre-flight check reports dt/T and the
+self-weight overlap m g / K_n of the heaviest body on the softest contact, relative to its
+radius: a stiffness so low that a body sinks into its support by a sizeable fraction of its
+radius (the printed Table 1 values: about 40 radii) makes the rigid-grain model meaningless.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from contact_laws.base import series_stiffness
+from pydem_edu.errors import PreflightError
+
+
+@dataclass
+class TimeStepReport:
+    """Result of :func:`analyse` (all in SI units)."""
+
+    stability_limit: float  # s, 2/omega_max
+    contact_period: float  # s, pi sqrt(m_eff/K) of the stiffest, lightest contact
+    self_weight_overlap: float  # m
+    self_weight_overlap_ratio: float  # overlap / radius of that body
+    dt: float | None = None
+
+    def lines(self) -> list[str]:
+        out = [
+            f"stability limit dt_crit = {self.stability_limit:.4g} s; shortest contact period T = {self.contact_period:.4g} s",
+            f"self-weight overlap = {self.self_weight_overlap:.4g} m = {100 * self.self_weight_overlap_ratio:.3g} % of the radius",
+        ]
+        if self.dt is not None:
+            out.append(
+                f"dt = {self.dt:.4g} s = {self.dt / self.stability_limit:.3g} dt_crit = T / {self.contact_period / self.dt:.3g}"
+            )
+        return out
+
+    def __str__(self) -> str:
+        return "\n".join(self.lines())
+
+
+def analyse(
+    mass: np.ndarray,
+    inertia: np.ndarray,
+    reach: np.ndarray,
+    fixed: np.ndarray,
+    disc_body: np.ndarray,
+    disc_radius: np.ndarray,
+    disc_kn: np.ndarray,
+    disc_ks: np.ndarray,
+    wall_kn: np.ndarray,
+    wall_ks: np.ndarray,
+    particle_factor: float,
+    wall_factor: float,
+    gravity: float,
+    has_bonds: bool,
+) -> TimeStepReport:
+    """Stability limit, contact period and self-weight overlap for a set-up."""
+    mobile = ~fixed
+    if not np.any(mobile):
+        return TimeStepReport(np.inf, np.inf, 0.0, 0.0)
+    inverse_mass = 1.0 / mass[mobile]
+    w = inverse_mass + reach[mobile] ** 2 / inertia[mobile]
+    w_max, m_min = float(w.max()), float(mass[mobile].min())
+    k_particle = max(disc_kn.max(), disc_ks.max())
+    k_pp = float(series_stiffness(k_particle, k_particle))
+    omegas = [np.sqrt(max(particle_factor, 1.0 if has_bonds else 0.0) * k_pp * 2.0 * w_max)]
+    periods = [np.pi * np.sqrt(0.5 * m_min / float(series_stiffness(disc_kn.max(), disc_kn.max())))]
+    if wall_kn.size:
+        k_wall = max(wall_kn.max(), wall_ks.max())
+        k_pw = float(series_stiffness(k_particle, k_wall))
+        omegas.append(np.sqrt(wall_factor * k_pw * w_max))
+        periods.append(np.pi * np.sqrt(m_min / float(series_stiffness(disc_kn.max(), wall_kn.max()))))
+    # heaviest body on the softest support it can have
+    heaviest = int(np.argmax(np.where(mobile, mass, -np.inf)))
+    radius = float(disc_radius[disc_body == heaviest].min())
+    soft = [float(series_stiffness(disc_kn.min(), disc_kn.min()))]
+    if wall_kn.size:
+        soft.append(float(series_stiffness(disc_kn.min(), wall_kn.min())))
+    overlap = float(mass[heaviest]) * abs(gravity) / min(soft)
+    return TimeStepReport(
+        stability_limit=2.0 / float(max(omegas)),
+        contact_period=float(min(periods)),
+        self_weight_overlap=overlap,
+        self_weight_overlap_ratio=overlap / radius,
+    )
+
+
+def check(report: TimeStepReport, dt: float, max_overlap_ratio: float) -> None:
+    """Raise PreflightError if dt is above the stability limit or the self-weight overlap is too large."""
+    if dt > report.stability_limit:
+        raise PreflightError(
+            f"dt = {dt:.4g} s is above the stability limit dt_crit = {report.stability_limit:.4g} s "
+            f"(2/omega of the stiffest contact on the lightest body); use dt <= {report.stability_limit:.4g} s or dt=None"
+        )
+    if report.self_weight_overlap_ratio > max_overlap_ratio:
+        raise PreflightError(
+            "stiffness too low for rigid grains: a body would sink "
+            f"{report.self_weight_overlap:.4g} m = {report.self_weight_overlap_ratio:.3g} radii into its support under its own weight "
+            f"(allowed: {max_overlap_ratio:.3g} radii, max_self_weight_overlap).  Raise kn (NOTES section 1: the "
+            "printed Table 1 particle stiffness 1.5e3 N/m is unusable; the default is 1.5e8 N/m)"
+        )

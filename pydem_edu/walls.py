@@ -1,0 +1,219 @@
+"""Walls: straight segments and circular arcs, and a slope-arc-flat profile built from them.
+
+A wall is rigid and fixed.  A disc touches a wall where its centre lies within its radius of the
+wall's closest point; the contact normal points from that closest point to the disc centre, so
+both sides of a segment and both the concave (inside) and convex (outside) sides of an arc work.
+Where two walls join with a common tangent (a profile), their ends are made "open"
+(``end_caps=(.., False)``): a disc whose closest point would be that end belongs to the
+neighbouring wall, so it is not pushed twice at the joint.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC
+from dataclasses import dataclass
+
+import numpy as np
+
+from pydem_edu.materials import Material
+from pydem_edu.validation import require_in_range, require_positive, require_vector
+
+
+class Wall(ABC):
+    """Base of :class:`Segment` and :class:`Arc`: a material (k_ns, k_ss, delta) and end caps."""
+
+    def __init__(self, material: Material, end_caps: tuple[bool, bool] = (True, True)) -> None:
+        if not isinstance(material, Material):
+            raise TypeError(f"material must be a pydem_edu.Material, got {material!r}")
+        self.material = material
+        self.end_caps = (bool(end_caps[0]), bool(end_caps[1]))
+
+
+class Segment(Wall):
+    """A straight wall from ``start`` to ``end`` [m], usable from both sides."""
+
+    def __init__(
+        self,
+        start: tuple[float, float],
+        end: tuple[float, float],
+        material: Material,
+        end_caps: tuple[bool, bool] = (True, True),
+    ) -> None:
+        super().__init__(material, end_caps)
+        self.start = require_vector("start", start)
+        self.end = require_vector("end", end)
+        if np.allclose(self.start, self.end):
+            raise ValueError(f"Segment start and end coincide ({start!r}); a wall needs a length > 0")
+
+    def __repr__(self) -> str:
+        return f"Segment({tuple(self.start)}, {tuple(self.end)})"
+
+    def sample(self, n: int = 2) -> np.ndarray:
+        """Points (n, 2) along the wall, for plotting."""
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        return self.start + s * (self.end - self.start)
+
+
+class Arc(Wall):
+    """A circular arc of ``radius`` [m] about ``center``, counter-clockwise from ``start_deg`` to ``end_deg``.
+
+    Angles in degrees from the +x axis; the span must be in (0, 360].  Both the concave side
+    (disc inside the circle, e.g. the transition at the foot of a slope) and the convex side work.
+    """
+
+    def __init__(
+        self,
+        center: tuple[float, float],
+        radius: float,
+        start_deg: float,
+        end_deg: float,
+        material: Material,
+        end_caps: tuple[bool, bool] = (True, True),
+    ) -> None:
+        super().__init__(material, end_caps)
+        self.center = require_vector("center", center)
+        self.radius = require_positive("radius", radius, "m")
+        self.start_deg = float(start_deg)
+        span = float(end_deg) - self.start_deg
+        self.span_deg = require_in_range("end_deg - start_deg", span, 0.0, 360.0, low_inclusive=False, unit="deg")
+
+    def __repr__(self) -> str:
+        return f"Arc({tuple(self.center)}, {self.radius}, {self.start_deg}, {self.start_deg + self.span_deg})"
+
+    def sample(self, n: int = 64) -> np.ndarray:
+        t = np.radians(self.start_deg + np.linspace(0.0, self.span_deg, n))
+        return self.center + self.radius * np.column_stack([np.cos(t), np.sin(t)])
+
+
+def slope_arc_flat(
+    slope_deg: float,
+    top_height: float,
+    arc_radius: float,
+    flat_length: float,
+    material: Material,
+    foot_x: float = 0.0,
+    back_length: float = 0.0,
+) -> list[Wall]:
+    """Inclined plane -> tangent circular arc -> horizontal plane (the paper's Figure 2 profile).
+
+    The horizontal plane is y = 0 and starts at the arc's foot x = ``foot_x``; the arc (radius
+    ``arc_radius`` [m], centre (foot_x, arc_radius)) is tangent to both planes; the inclined plane
+    rises to the upper left at ``slope_deg`` until y = ``top_height`` [m]; the horizontal plane
+    runs ``flat_length`` [m] to the right.  ``back_length`` > 0 adds a short horizontal ledge
+    behind the top.  The arc spans Rc(1 - cos a) of height and Rc sin a of horizontal distance.
+    """
+    alpha = math.radians(require_in_range("slope_deg", slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg"))
+    arc_radius = require_positive("arc_radius", arc_radius, "m")
+    flat_length = require_positive("flat_length", flat_length, "m")
+    tangent = np.array([foot_x - arc_radius * math.sin(alpha), arc_radius * (1.0 - math.cos(alpha))])
+    if top_height <= tangent[1]:
+        raise ValueError(
+            f"top_height = {top_height!r} m must exceed the arc's height Rc(1 - cos a) = {tangent[1]:.4g} m"
+        )
+    top = np.array([tangent[0] - (top_height - tangent[1]) / math.tan(alpha), top_height])
+    walls: list[Wall] = []
+    if back_length > 0.0:
+        walls.append(Segment(top - (back_length, 0.0), top, material, end_caps=(True, False)))
+    walls += [
+        Segment(top, tangent, material, end_caps=(back_length <= 0.0, False)),
+        Arc((foot_x, arc_radius), arc_radius, 270.0 - math.degrees(alpha), 270.0, material, end_caps=(False, False)),
+        Segment((foot_x, 0.0), (foot_x + flat_length, 0.0), material, end_caps=(False, True)),
+    ]
+    return walls
+
+
+@dataclass
+class WallArrays:
+    """All walls as arrays (one row per wall), for the vectorized narrow phase.
+
+    kind : 0 segment, 1 arc.  For segments p0 = start, p1 = end; for arcs p0 = centre,
+    p1 = (radius, 0), angle0 = start angle [rad], span [rad].  caps (n, 2) bool.
+    kn, ks [N/m], tan_friction per wall.
+    """
+
+    kind: np.ndarray
+    p0: np.ndarray
+    p1: np.ndarray
+    angle0: np.ndarray
+    span: np.ndarray
+    caps: np.ndarray
+    kn: np.ndarray
+    ks: np.ndarray
+    tan_friction: np.ndarray
+
+    @classmethod
+    def from_walls(cls, walls: list[Wall]) -> WallArrays:
+        n = len(walls)
+        kind = np.zeros(n, dtype=np.int8)
+        p0 = np.zeros((n, 2))
+        p1 = np.zeros((n, 2))
+        angle0 = np.zeros(n)
+        span = np.zeros(n)
+        for k, wall in enumerate(walls):
+            if isinstance(wall, Segment):
+                p0[k], p1[k] = wall.start, wall.end
+            elif isinstance(wall, Arc):
+                kind[k] = 1
+                p0[k], p1[k] = wall.center, (wall.radius, 0.0)
+                angle0[k], span[k] = math.radians(wall.start_deg), math.radians(wall.span_deg)
+            else:
+                raise TypeError(f"walls must be Segment or Arc, got {wall!r}")
+        return cls(
+            kind=kind,
+            p0=p0,
+            p1=p1,
+            angle0=angle0,
+            span=span,
+            caps=np.array([w.end_caps for w in walls], dtype=bool).reshape(n, 2),
+            kn=np.array([w.material.kn for w in walls], dtype=float),
+            ks=np.array([w.material.ks for w in walls], dtype=float),
+            tan_friction=np.array([w.material.tan_friction for w in walls], dtype=float),
+        )
+
+    def __len__(self) -> int:
+        return int(self.kind.shape[0])
+
+    def distance(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance [m] and unit normal (wall -> point) for each (point, wall index) row.
+
+        Rows whose closest point would be an open end get distance = inf.
+        """
+        distance = np.full(len(wall), np.inf)
+        normal = np.zeros((len(wall), 2))
+        is_arc = self.kind[wall] == 1
+        for rows, function in ((np.flatnonzero(~is_arc), self._segment), (np.flatnonzero(is_arc), self._arc)):
+            if rows.size:
+                distance[rows], normal[rows] = function(points[rows], wall[rows])
+        return distance, normal
+
+    def _segment(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        start, end = self.p0[wall], self.p1[wall]
+        direction = end - start
+        s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
+        open_end = ((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])
+        closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
+        return _distance_and_normal(points - closest, open_end)
+
+    def _arc(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        center, radius = self.p0[wall], self.p1[wall, 0]
+        radial = points - center
+        rho = np.hypot(radial[:, 0], radial[:, 1])
+        relative = np.mod(np.arctan2(radial[:, 1], radial[:, 0]) - self.angle0[wall], 2.0 * np.pi)
+        within = relative <= self.span[wall]
+        on_circle = center + radial * (radius / np.where(rho > 0.0, rho, 1.0))[:, None]
+        a0 = self.angle0[wall]
+        a1 = a0 + self.span[wall]
+        end0 = center + radius[:, None] * np.column_stack([np.cos(a0), np.sin(a0)])
+        end1 = center + radius[:, None] * np.column_stack([np.cos(a1), np.sin(a1)])
+        nearer0 = np.sum((points - end0) ** 2, axis=1) <= np.sum((points - end1) ** 2, axis=1)
+        end = np.where(nearer0[:, None], end0, end1)
+        closest = np.where(within[:, None], on_circle, end)
+        open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1])
+        return _distance_and_normal(points - closest, open_end)
+
+
+def _distance_and_normal(offset: np.ndarray, open_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    distance = np.hypot(offset[:, 0], offset[:, 1])
+    normal = offset / np.where(distance > 0.0, distance, 1.0)[:, None]
+    return np.where(open_end, np.inf, distance), normal
