@@ -28,7 +28,9 @@ from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
 from pydem_edu import timestep
 from pydem_edu.bodies.base import Body
+from pydem_edu.contacts import narrow_phase
 from pydem_edu.contacts.history import PairHistory
+from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
 from pydem_edu.damping import Damping, NoDamping
 from pydem_edu.energy import EnergyLedger
@@ -85,7 +87,8 @@ class _ContactSet:
         self.first = np.zeros(0, dtype=np.int64)  # disc rows
         self.second = np.zeros(0, dtype=np.int64)  # disc rows (pairs) or wall rows (walls)
         self.kn = self.ks = self.tan_friction = self.effective_mass = np.zeros(0)
-        self.radius_sum = self.smaller_radius = np.zeros(0)
+        self.radius_sum = self.smaller_radius = self.radius_first = np.zeros(0)
+        self.body_first = self.body_second = np.zeros(0, dtype=np.int64)
         self.stored = (0.0, 0.0)  # total stored normal and shear energy at the last step [J]
         self.active = np.zeros(0, dtype=np.int64)  # rows in contact at the last step
         self.last: dict[str, np.ndarray] = {}
@@ -205,10 +208,15 @@ class Simulation:
         self.preflight_report.dt = self.dt
         timestep.check(self.preflight_report, self.dt, self.max_self_weight_overlap)
 
+        self.broken_bonds = 0
+        self._bond_state: dict[str, np.ndarray] | None = None
+        self._one_disc_per_body = len(self.discs) == len(self.bodies) and bool(
+            np.all(self.discs.body == np.arange(len(self.bodies))))
+        self._gravity_on_mobile = self.gravity[None, :] * (~self.bodies.fixed)[:, None]
         positions = self._disc_positions()
         self._set_bond_rest_lengths(positions)
         self._rebuild(positions)
-        self._check_initial_overlaps(positions, initial_overlap_tolerance)
+        self._check_initial_overlaps(initial_overlap_tolerance)
 
     # ------------------------------------------------------------------ public API
     @property
@@ -231,8 +239,8 @@ class Simulation:
                     overlap=last["overlap"],
                     normal_force=last["normal_force"],
                     shear_force=last["shear_force"],
-                    normal=last["normal"],
-                    point=last["point"],
+                    normal=np.column_stack([last["normal_x"], last["normal_y"]]),
+                    point=np.column_stack([last["point_x"], last["point_y"]]),
                 )
             )
         if not parts:
@@ -323,19 +331,29 @@ class Simulation:
 
     # ------------------------------------------------------------------ geometry
     def _disc_positions(self) -> np.ndarray:
-        body = self.discs.body
-        if not self._has_offsets:
-            return self.bodies.position[body]
-        return self.bodies.position[body] + self._disc_arms()
+        x, y = self._disc_coordinates()
+        return np.column_stack([x, y])
 
-    def _disc_arms(self) -> np.ndarray:
-        """Disc centres relative to their body's centre of mass, in world axes (n_discs, 2)."""
+    def _disc_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """x and y [m] of every disc centre (1-D arrays)."""
+        position = self.bodies.position
+        if self._one_disc_per_body:
+            return position[:, 0], position[:, 1]
+        body = self.discs.body
+        x, y = position[body, 0], position[body, 1]
+        if self._has_offsets:
+            arm_x, arm_y = self._disc_arms()
+            x, y = x + arm_x, y + arm_y
+        return x, y
+
+    def _disc_arms(self) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
+        """Disc centres relative to their body's centre of mass, in world axes; (None, None) if all zero."""
         if not self._has_offsets:
-            return np.zeros((len(self.discs), 2))
+            return None, None
         angle = self.bodies.angle[self.discs.body]
         c, s = np.cos(angle), np.sin(angle)
         off = self.discs.offset
-        return np.column_stack([c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]])
+        return c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]
 
     def _set_bond_rest_lengths(self, positions: np.ndarray) -> None:
         a, b = self.bonds.disc_a, self.bonds.disc_b
@@ -348,8 +366,7 @@ class Simulation:
         candidates = self._neighbours.build(
             positions, self.discs.radius, self.discs.body, self._disc_fixed, excluded, self._wall_arrays
         )
-        d, b = self.discs, self.bodies
-        w_body = b.inverse_mass  # for effective masses
+        d, inverse_mass = self.discs, self.bodies.inverse_mass
         for contact_set, first, second, is_wall in (
             (self._pairs, candidates.disc_a, candidates.disc_b, False),
             (self._wall_contacts, candidates.wall_disc, candidates.wall, True),
@@ -360,75 +377,71 @@ class Simulation:
                 keys = pair_keys(first, second, n)
             contact_set.history.remap(keys)
             contact_set.first, contact_set.second = first, second
+            contact_set.body_first = d.body[first]
+            contact_set.radius_first = d.radius[first]
             if is_wall:
                 walls = self._wall_arrays
+                contact_set.body_second = np.full(len(first), -1)
                 contact_set.kn = series_stiffness(d.kn[first], walls.kn[second])
                 contact_set.ks = series_stiffness(d.ks[first], walls.ks[second])
                 contact_set.tan_friction = walls.tan_friction[second]  # the wall's delta replaces phi_m
-                contact_set.effective_mass = 1.0 / w_body[d.body[first]]
+                contact_set.effective_mass = 1.0 / inverse_mass[d.body[first]]
                 contact_set.radius_sum = d.radius[first]
                 contact_set.smaller_radius = d.radius[first]
             else:
+                contact_set.body_second = d.body[second]
                 contact_set.kn = series_stiffness(d.kn[first], d.kn[second])
                 contact_set.ks = series_stiffness(d.ks[first], d.ks[second])
                 contact_set.tan_friction = np.minimum(d.tan_friction[first], d.tan_friction[second])  # eq 3
-                contact_set.effective_mass = 1.0 / (w_body[d.body[first]] + w_body[d.body[second]])
+                contact_set.effective_mass = 1.0 / (inverse_mass[d.body[first]] + inverse_mass[d.body[second]])
                 contact_set.radius_sum = d.radius[first] + d.radius[second]
                 contact_set.smaller_radius = np.minimum(d.radius[first], d.radius[second])
 
-    def _check_initial_overlaps(self, positions: np.ndarray, tolerance: float) -> None:
-        for contact_set, is_wall in ((self._pairs, False), (self._wall_contacts, True)):
-            overlap, _, _ = self._separation(contact_set, positions, is_wall)
-            if is_wall:
-                smaller = self.discs.radius[contact_set.first]
-            else:
-                smaller = np.minimum(self.discs.radius[contact_set.first], self.discs.radius[contact_set.second])
-            bad = np.flatnonzero(overlap > tolerance * smaller)
-            if bad.size:
-                k = bad[np.argmax(overlap[bad] / smaller[bad])]
-                body_a = int(self.discs.body[contact_set.first[k]])
-                other = (f"wall {int(contact_set.second[k])}" if is_wall
-                         else f"body {int(self.discs.body[contact_set.second[k]])}")
-                raise ValueError(
-                    f"bodies start overlapping: body {body_a} and {other} overlap by {overlap[k]:.4g} m = "
-                    f"{overlap[k] / smaller[k]:.3g} of the smaller radius (allowed: initial_overlap_tolerance = "
-                    f"{tolerance:g}); {bad.size} such pair(s)"
-                )
-
-    def _separation(
-        self, contact_set: _ContactSet, positions: np.ndarray, is_wall: bool
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Signed overlap, centre distance and unit normal (towards the first disc) of every candidate."""
-        first = contact_set.first
+    def _geometry(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray, is_wall: bool,
+                  signed_overlap: bool = False) -> ContactGeometry:
         if is_wall:
-            distance, normal = self._wall_arrays.distance(positions[first], contact_set.second)
-        else:
-            offset = positions[first] - positions[contact_set.second]
-            distance = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
-            normal = offset / np.where(distance > 0.0, distance, 1.0)[:, None]
-        return contact_set.radius_sum - distance, distance, normal
+            return narrow_phase.disc_walls(x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
+                                           self._wall_arrays, signed_overlap)
+        return narrow_phase.disc_pairs(x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
+                                       signed_overlap)
+
+    def _check_initial_overlaps(self, tolerance: float) -> None:
+        x, y = self._disc_coordinates()
+        for contact_set, is_wall in ((self._pairs, False), (self._wall_contacts, True)):
+            g = self._geometry(contact_set, x, y, is_wall)
+            ratio = g.overlap / contact_set.smaller_radius[g.rows]
+            if np.any(ratio > tolerance):
+                k = int(np.argmax(ratio))
+                row = g.rows[k]
+                body_a = int(contact_set.body_first[row])
+                other = f"wall {int(contact_set.second[row])}" if is_wall else f"body {int(contact_set.body_second[row])}"
+                raise ValueError(
+                    f"bodies start overlapping: body {body_a} and {other} overlap by {g.overlap[k]:.4g} m = "
+                    f"{ratio[k]:.3g} of the smaller radius (allowed: initial_overlap_tolerance = {tolerance:g}); "
+                    f"{int(np.sum(ratio > tolerance))} such pair(s)"
+                )
 
     # ------------------------------------------------------------------ forces
     def _compute_forces(self, state: BodyArrays) -> tuple[np.ndarray, np.ndarray]:
-        positions = self._disc_positions()
-        if self._neighbours.needs_rebuild(positions):
-            self._rebuild(positions)
-        arms = self._disc_arms()
+        x, y = self._disc_coordinates()
+        if self._neighbours.needs_rebuild(x, y):
+            self._rebuild(np.column_stack([x, y]))
+        arm_x, arm_y = self._disc_arms()
         pieces = [
-            self._contact_forces(self._pairs, positions, arms, is_wall=False),
-            self._contact_forces(self._wall_contacts, positions, arms, is_wall=True),
+            self._contact_forces(self._pairs, x, y, arm_x, arm_y, is_wall=False),
+            self._contact_forces(self._wall_contacts, x, y, arm_x, arm_y, is_wall=True),
         ]
         if len(self.bonds):
-            pieces.append(self._bond_forces(positions, arms))
+            pieces.append(self._bond_forces(x, y, arm_x, arm_y))
         bodies = np.concatenate([p[0] for p in pieces])
         n = len(state)
-        force = np.zeros((n, 2))
+        force = np.empty((n, 2))
         force[:, 0] = np.bincount(bodies, weights=np.concatenate([p[1] for p in pieces]), minlength=n)
         force[:, 1] = np.bincount(bodies, weights=np.concatenate([p[2] for p in pieces]), minlength=n)
         moment = np.bincount(bodies, weights=np.concatenate([p[3] for p in pieces]), minlength=n).astype(float)
-        mobile = ~state.fixed
-        force += state.mass[:, None] * self.gravity * mobile[:, None]
+        force += state.mass[:, None] * self._gravity_on_mobile
         if self.track_energy:
+            mobile = ~state.fixed
             self._potential = -float(np.sum(state.mass[mobile] * (state.position[mobile] @ self.gravity)))
         damped_force, damped_moment = self.damping.apply(force, moment, state.velocity, state.angular_velocity)
         if self.track_energy:
@@ -437,155 +450,165 @@ class Simulation:
         self._increment_dt = self.dt
         return damped_force, damped_moment
 
-    def _relative_velocity(self, disc_a: np.ndarray, arm_a: np.ndarray, disc_b: np.ndarray | None,
-                           arm_b: np.ndarray | None) -> np.ndarray:
-        """Velocity of body a's material point at the contact minus body b's (0 for a wall)."""
-        b = self.bodies
-        body_a = self.discs.body[disc_a]
-        w = b.angular_velocity[body_a]
-        v = b.velocity[body_a] + np.column_stack([-w * arm_a[:, 1], w * arm_a[:, 0]])
-        if disc_b is not None:
-            body_b = self.discs.body[disc_b]
-            w = b.angular_velocity[body_b]
-            v = v - b.velocity[body_b] - np.column_stack([-w * arm_b[:, 1], w * arm_b[:, 0]])
-        return v
+    def _contact_kinematics(self, rows_first: np.ndarray, body_a: np.ndarray, reach_a: np.ndarray,
+                            body_b: np.ndarray | None, reach_b: np.ndarray | None, normal_x: np.ndarray,
+                            normal_y: np.ndarray, disc_a: np.ndarray, disc_b: np.ndarray | None,
+                            arm_x: np.ndarray | None, arm_y: np.ndarray | None):
+        """Arms (centre of mass -> contact point) of both bodies and the relative velocity there.
 
-    def _contact_forces(self, contact_set: _ContactSet, positions: np.ndarray, arms: np.ndarray, is_wall: bool):
+        The contact point lies on the normal, ``reach_a`` from disc a's centre (and ``reach_b``
+        from disc b's), mid-way through the overlap.  Returns
+        (a_x, a_y, b_x, b_y, v_x, v_y) with v = (v_a + omega_a x arm_a) - (v_b + omega_b x arm_b).
+        """
+        velocity, omega = self.bodies.velocity, self.bodies.angular_velocity
+        a_x, a_y = -normal_x * reach_a, -normal_y * reach_a
+        if arm_x is not None:
+            a_x, a_y = a_x + arm_x[disc_a], a_y + arm_y[disc_a]
+        w = omega[body_a]
+        v_x = velocity[body_a, 0] - w * a_y
+        v_y = velocity[body_a, 1] + w * a_x
+        if body_b is None:
+            return a_x, a_y, None, None, v_x, v_y
+        b_x, b_y = normal_x * reach_b, normal_y * reach_b
+        if arm_x is not None:
+            b_x, b_y = b_x + arm_x[disc_b], b_y + arm_y[disc_b]
+        w = omega[body_b]
+        v_x = v_x - (velocity[body_b, 0] - w * b_y)
+        v_y = v_y - (velocity[body_b, 1] + w * b_x)
+        return a_x, a_y, b_x, b_y, v_x, v_y
+
+    def _contact_forces(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray,
+                        arm_x: np.ndarray | None, arm_y: np.ndarray | None, is_wall: bool):
         """Forces of one contact set; returns (body rows, f_x, f_y, moment) contributions."""
-        overlap_all, _, normal_all = self._separation(contact_set, positions, is_wall)
-        active = np.flatnonzero(overlap_all > 0.0)
+        g = self._geometry(contact_set, x, y, is_wall, signed_overlap=self.track_energy)
+        rows, overlap, n_x, n_y = g.rows, g.overlap, g.normal_x, g.normal_y
         history = contact_set.history
-        previous = history.gather(active)
-        first = contact_set.first[active]
-        second = contact_set.second[active]
-        overlap = overlap_all[active]
-        normal = normal_all[active]
-        radius_a = self.discs.radius[first]
-        # contact point: mid-way through the overlap; arms from each body's centre of mass
-        to_point = -normal * (radius_a - 0.5 * overlap)[:, None]
-        arm_a = arms[first] + to_point
-        point = positions[first] + to_point
+        previous = history.gather(rows)
+        first = contact_set.first[rows]
+        body_a = contact_set.body_first[rows]
+        radius_a = contact_set.radius_first[rows]
         if is_wall:
-            arm_b = None
-            relative = self._relative_velocity(first, arm_a, None, None)
+            body_b = second = reach_b = None
         else:
-            arm_b = point - (positions[second] - arms[second])
-            relative = self._relative_velocity(first, arm_a, second, arm_b)
-        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+            body_b = contact_set.body_second[rows]
+            second = contact_set.second[rows]
+            reach_b = contact_set.radius_sum[rows] - radius_a - 0.5 * overlap
+        a_x, a_y, b_x, b_y, v_x, v_y = self._contact_kinematics(
+            first, body_a, radius_a - 0.5 * overlap, body_b, reach_b, n_x, n_y, first, second, arm_x, arm_y)
         batch = ContactBatch(
             overlap=overlap,
             overlap_increment=overlap - np.maximum(previous["overlap"], 0.0),
-            normal_rate=-np.einsum("ij,ij->i", relative, normal),
-            shear_increment=np.einsum("ij,ij->i", relative, tangent) * self._increment_dt,
-            kn=contact_set.kn[active],
-            ks=contact_set.ks[active],
-            tan_friction=contact_set.tan_friction[active],
-            effective_mass=contact_set.effective_mass[active],
+            normal_rate=-(v_x * n_x + v_y * n_y),
+            shear_increment=(n_x * v_y - n_y * v_x) * self._increment_dt,  # v . t with t = (-n_y, n_x)
+            kn=contact_set.kn[rows],
+            ks=contact_set.ks[rows],
+            tan_friction=contact_set.tan_friction[rows],
+            effective_mass=contact_set.effective_mass[rows],
             dt=self.dt,
         )
         normal_force, shear_force, new_history = contact_set.model.forces(batch, previous)
-        if np.any(overlap > self.max_overlap_fraction * contact_set.smaller_radius[active]):
-            self._overlap_error(overlap, first, second, is_wall)
+        if np.any(overlap > self.max_overlap_fraction * contact_set.smaller_radius[rows]):
+            self._overlap_error(contact_set, g, is_wall)
         new_history["overlap"] = overlap
         new_history["applied_normal_force"] = normal_force
         new_history["applied_shear_force"] = shear_force
         if self.track_energy:
             stored_n, stored_s = contact_set.model.stored_energy(batch, normal_force, shear_force, new_history)
             new_history["stored_normal"], new_history["stored_shear"] = stored_n, stored_s
-            self._book_contact_energy(contact_set, overlap_all, active, batch, normal_force, shear_force,
-                                      previous, stored_n, stored_s)
+            self._book_contact_energy(contact_set, g, batch, normal_force, shear_force, previous, stored_n, stored_s)
         else:
-            new_history["stored_normal"] = new_history["stored_shear"] = np.zeros(len(active))
-        history.scatter(active, new_history)
-        # keep the signed overlap (the gap, < 0) of every candidate: the ledger's work at the
-        # step a contact closes or opens then uses the true displacement
-        history.data["overlap"] = np.where(np.isfinite(overlap_all), overlap_all, 0.0)
-        contact_set.active = active
+            new_history["stored_normal"] = new_history["stored_shear"] = np.zeros(len(rows))
+        history.scatter(rows, new_history)
+        if g.signed_overlap is not None:
+            # keep the gap (< 0) of every candidate: the ledger's work in the step a contact
+            # closes then uses the true displacement
+            history.data["overlap"] = g.signed_overlap
+        contact_set.active = rows
         contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
-                            "normal": normal, "point": point}
+                            "normal_x": n_x, "normal_y": n_y,
+                            "point_x": x[first] + a_x - (arm_x[first] if arm_x is not None else 0.0),
+                            "point_y": y[first] + a_y - (arm_y[first] if arm_y is not None else 0.0)}
 
-        force = normal * normal_force[:, None] + tangent * shear_force[:, None]
-        moment_a = arm_a[:, 0] * force[:, 1] - arm_a[:, 1] * force[:, 0]
-        body_a = self.discs.body[first]
+        f_x = normal_force * n_x - shear_force * n_y
+        f_y = normal_force * n_y + shear_force * n_x
+        moment_a = a_x * f_y - a_y * f_x
         if is_wall:
-            return body_a, force[:, 0], force[:, 1], moment_a
-        moment_b = -(arm_b[:, 0] * force[:, 1] - arm_b[:, 1] * force[:, 0])
-        body_b = self.discs.body[second]
-        return (np.concatenate([body_a, body_b]), np.concatenate([force[:, 0], -force[:, 0]]),
-                np.concatenate([force[:, 1], -force[:, 1]]), np.concatenate([moment_a, moment_b]))
+            return body_a, f_x, f_y, moment_a
+        moment_b = b_y * f_x - b_x * f_y
+        return (np.concatenate([body_a, body_b]), np.concatenate([f_x, -f_x]),
+                np.concatenate([f_y, -f_y]), np.concatenate([moment_a, moment_b]))
 
-    def _overlap_error(self, overlap: np.ndarray, first: np.ndarray, second: np.ndarray, is_wall: bool) -> None:
-        smaller = self.discs.radius[first] if is_wall else np.minimum(self.discs.radius[first], self.discs.radius[second])
-        ratio = overlap / smaller
+    def _overlap_error(self, contact_set: _ContactSet, g: ContactGeometry, is_wall: bool) -> None:
+        ratio = g.overlap / contact_set.smaller_radius[g.rows]
         k = int(np.argmax(ratio))
-        other = f"wall {int(second[k])}" if is_wall else f"body {int(self.discs.body[second[k]])}"
+        row = g.rows[k]
+        body = int(contact_set.body_first[row])
+        other = f"wall {int(contact_set.second[row])}" if is_wall else f"body {int(contact_set.body_second[row])}"
         raise SimulationError(
-            f"overlap of {overlap[k]:.4g} m = {ratio[k]:.3g} of the radius between body "
-            f"{int(self.discs.body[first[k]])} and {other} exceeds max_overlap_fraction = "
-            f"{self.max_overlap_fraction:g}: contacts too soft for these speeds, or dt too large",
-            step=self.step_count, time=self.time, body=int(self.discs.body[first[k]]),
+            f"overlap of {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the radius between body {body} and {other} "
+            f"exceeds max_overlap_fraction = {self.max_overlap_fraction:g}: contacts too soft for these speeds, "
+            "or dt too large",
+            step=self.step_count, time=self.time, body=body,
         )
 
-    def _book_contact_energy(self, contact_set, overlap_all, active, batch, normal_force, shear_force,
-                             previous, stored_n, stored_s) -> None:
+    def _book_contact_energy(self, contact_set: _ContactSet, g: ContactGeometry, batch: ContactBatch,
+                             normal_force: np.ndarray, shear_force: np.ndarray, previous: dict[str, np.ndarray],
+                             stored_n: np.ndarray, stored_s: np.ndarray) -> None:
         """Dissipation of this step = work done on the contacts - change of their stored energy."""
         data = contact_set.history.data
         # normal work over every candidate that was or is in contact (opened contacts included)
         old_force = data["applied_normal_force"]
-        new_force = np.zeros(len(overlap_all))
-        new_force[active] = normal_force
-        was_or_is = (old_force != 0.0) | (new_force != 0.0)
-        # past an open wall end the distance is undefined (inf): count no work there
-        overlap_now = np.where(np.isfinite(overlap_all), overlap_all, data["overlap"])
+        new_force = np.zeros(len(old_force))
+        new_force[g.rows] = normal_force
+        was_or_is = np.flatnonzero((old_force != 0.0) | (new_force != 0.0))
         work_n = 0.5 * np.sum((old_force[was_or_is] + new_force[was_or_is])
-                              * (overlap_now[was_or_is] - data["overlap"][was_or_is]))
+                              * (g.signed_overlap[was_or_is] - data["overlap"][was_or_is]))
         work_s = -0.5 * np.sum((previous["applied_shear_force"] + shear_force) * batch.shear_increment)
-        stored_n_old, stored_s_old = float(np.sum(data["stored_normal"])), float(np.sum(data["stored_shear"]))
+        stored_n_old, stored_s_old = contact_set.stored
         stored_n_new, stored_s_new = float(np.sum(stored_n)), float(np.sum(stored_s))
         self.energy.dissipated_normal += work_n - (stored_n_new - stored_n_old)
         self.energy.dissipated_friction += work_s - (stored_s_new - stored_s_old)
         contact_set.stored = (stored_n_new, stored_s_new)
 
-    def _bond_forces(self, positions: np.ndarray, arms: np.ndarray):
+    def _bond_forces(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray | None, arm_y: np.ndarray | None):
+        """Forces and moments of the intact bonds; breaks those past their strength."""
         bonds = self.bonds
         a, b = bonds.disc_a, bonds.disc_b
-        offset = positions[a] - positions[b]
-        distance = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
-        normal = offset / distance[:, None]
-        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
-        overlap = self.discs.radius[a] + self.discs.radius[b] - distance
-        to_point = -normal * (self.discs.radius[a] - 0.5 * overlap)[:, None]
-        point = positions[a] + to_point
-        arm_a = arms[a] + to_point
-        arm_b = point - (positions[b] - arms[b])
-        relative = self._relative_velocity(a, arm_a, b, arm_b)
+        d_x, d_y = x[a] - x[b], y[a] - y[b]
+        distance = np.sqrt(d_x * d_x + d_y * d_y)
+        n_x, n_y = d_x / distance, d_y / distance
+        radius_a, radius_b = self.discs.radius[a], self.discs.radius[b]
+        overlap = radius_a + radius_b - distance
         body_a, body_b = self.discs.body[a], self.discs.body[b]
+        a_x, a_y, b_x, b_y, v_x, v_y = self._contact_kinematics(
+            a, body_a, radius_a - 0.5 * overlap, body_b, radius_b - 0.5 * overlap, n_x, n_y, a, b, arm_x, arm_y)
+        omega = self.bodies.angular_velocity
         batch = BondBatch(
             stretch=overlap - bonds.rest_overlap,
-            shear_increment=np.einsum("ij,ij->i", relative, tangent) * self._increment_dt,
-            rotation_increment=(self.bodies.angular_velocity[body_a] - self.bodies.angular_velocity[body_b]) * self._increment_dt,
+            shear_increment=(n_x * v_y - n_y * v_x) * self._increment_dt,
+            rotation_increment=(omega[body_a] - omega[body_b]) * self._increment_dt,
             kn=bonds.kn, ks=bonds.ks, radius=bonds.radius,
         )
-        normal_force = np.empty(len(bonds))
-        shear_force = np.empty(len(bonds))
-        moment = np.empty(len(bonds))
+        normal_force, shear_force, moment = np.empty(len(bonds)), np.empty(len(bonds)), np.empty(len(bonds))
         intact = np.empty(len(bonds), dtype=bool)
         stored = np.zeros(len(bonds))
-        for k, law in enumerate(self._bond_laws):
-            rows = np.flatnonzero(bonds.law == k) if len(self._bond_laws) > 1 else slice(None)
-            sub = batch if len(self._bond_laws) == 1 else BondBatch(**{f: getattr(batch, f)[rows] for f in batch.__dataclass_fields__})
-            fn, fs, m, ok, history = law.bond_forces(sub, {"shear_force": bonds.shear_force[rows], "moment": bonds.moment[rows]})
+        for k, law in enumerate(self._bond_laws):  # one pass per distinct bond law (usually one)
+            rows = np.flatnonzero(bonds.law == k)
+            sub = BondBatch(**{f: getattr(batch, f)[rows] for f in batch.__dataclass_fields__})
+            fn, fs, m, ok, history = law.bond_forces(sub, {"shear_force": bonds.shear_force[rows],
+                                                           "moment": bonds.moment[rows]})
             normal_force[rows], shear_force[rows], moment[rows], intact[rows] = fn, fs, m, ok
             bonds.shear_force[rows], bonds.moment[rows] = history["shear_force"], history["moment"]
             if self.track_energy:
                 stored[rows] = law.stored_energy(sub, fn, fs, m)
         if self.track_energy:
             self._book_bond_energy(batch, normal_force, shear_force, moment, stored, intact)
-        force = normal * normal_force[:, None] + tangent * shear_force[:, None]
-        moment_a = arm_a[:, 0] * force[:, 1] - arm_a[:, 1] * force[:, 0] + moment
-        moment_b = -(arm_b[:, 0] * force[:, 1] - arm_b[:, 1] * force[:, 0]) - moment
-        result = (np.concatenate([body_a, body_b]), np.concatenate([force[:, 0], -force[:, 0]]),
-                  np.concatenate([force[:, 1], -force[:, 1]]), np.concatenate([moment_a, moment_b]))
+        f_x = normal_force * n_x - shear_force * n_y
+        f_y = normal_force * n_y + shear_force * n_x
+        moment_a = a_x * f_y - a_y * f_x + moment
+        moment_b = b_y * f_x - b_x * f_y - moment
+        result = (np.concatenate([body_a, body_b]), np.concatenate([f_x, -f_x]),
+                  np.concatenate([f_y, -f_y]), np.concatenate([moment_a, moment_b]))
         if not np.all(intact):
             self.broken_bonds += int(np.sum(~intact))
             bonds.keep(intact)
@@ -594,10 +617,9 @@ class Simulation:
             self._neighbours.invalidate()  # the freed pairs become ordinary contacts
         return result
 
-    broken_bonds = 0
-
-    def _book_bond_energy(self, batch: BondBatch, normal_force, shear_force, moment, stored, intact) -> None:
-        state = getattr(self, "_bond_state", None)
+    def _book_bond_energy(self, batch: BondBatch, normal_force: np.ndarray, shear_force: np.ndarray,
+                          moment: np.ndarray, stored: np.ndarray, intact: np.ndarray) -> None:
+        state = self._bond_state
         if state is None or len(state["normal_force"]) != len(normal_force):
             state = {"normal_force": np.zeros(len(normal_force)), "shear_force": np.zeros(len(normal_force)),
                      "moment": np.zeros(len(normal_force)), "stretch": batch.stretch.copy(), "stored": stored.copy()}
@@ -606,9 +628,8 @@ class Simulation:
         work -= 0.5 * np.sum((state["shear_force"] + shear_force) * batch.shear_increment)
         work -= 0.5 * np.sum((state["moment"] + moment) * batch.rotation_increment)
         self.energy.strain_bond = float(np.sum(stored[intact]))
-        released = float(np.sum(stored[~intact]))
-        # energy of the springs that just broke is released (booked as bond dissipation)
-        self.energy.dissipated_bond += released + work - (float(np.sum(stored)) - float(np.sum(state["stored"])))
+        # the energy of bonds that broke in this step is released: booked as bond dissipation
+        self.energy.dissipated_bond += work - (self.energy.strain_bond - float(np.sum(state["stored"])))
         self._bond_state = {"normal_force": normal_force, "shear_force": shear_force, "moment": moment,
                             "stretch": batch.stretch, "stored": stored}
 
@@ -654,9 +675,11 @@ class _ProgressBar:
 
     def __init__(self, sim: Simulation, total_steps: int | None) -> None:
         self.sim, self.total, self.last_print = sim, total_steps, -1.0
+        self.interactive = sys.stderr.isatty()
 
     def update(self, done: int, elapsed: float) -> None:
-        if elapsed - self.last_print < 0.5:
+        # a terminal gets a bar redrawn twice a second; a log file a line every 15 s
+        if elapsed - self.last_print < (0.5 if self.interactive else 15.0):
             return
         self.last_print = elapsed
         if self.total:
@@ -666,9 +689,9 @@ class _ProgressBar:
             text = f"[{bar:<30s}] {100 * fraction:5.1f}%  t = {self.sim.time:.4g} s  ETA {eta:6.1f} s"
         else:
             text = f"step {self.sim.step_count}  t = {self.sim.time:.4g} s  elapsed {elapsed:6.1f} s"
-        sys.stderr.write("\r" + text)
+        sys.stderr.write(("\r" + text) if self.interactive else (text + "\n"))
         sys.stderr.flush()
 
     def finish(self, steps: int, elapsed: float) -> None:
         rate = steps / elapsed if elapsed > 0 else float("inf")
-        sys.stderr.write(f"\r{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)" + " " * 20 + "\n")
+        sys.stderr.write(("\r" if self.interactive else "") + f"{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)" + " " * 20 + "\n")

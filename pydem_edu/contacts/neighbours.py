@@ -44,12 +44,13 @@ class NeighbourList:
         self.rebuilds = 0
         self._reference: np.ndarray | None = None
 
-    def needs_rebuild(self, disc_positions: np.ndarray) -> bool:
-        """True if a disc has moved more than skin/2 since the last build (or none was built)."""
-        if self._reference is None or self._reference.shape != disc_positions.shape:
+    def needs_rebuild(self, x: np.ndarray, y: np.ndarray) -> bool:
+        """True if a disc (centres x, y [m]) moved more than skin/2 since the last build (or none was built)."""
+        if self._reference is None or self._reference.shape[0] != x.shape[0]:
             return True
-        moved = disc_positions - self._reference
-        return bool(np.max(moved[:, 0] ** 2 + moved[:, 1] ** 2, initial=0.0) > 0.25 * self.skin**2)
+        dx = x - self._reference[:, 0]
+        dy = y - self._reference[:, 1]
+        return bool(np.max(dx * dx + dy * dy, initial=0.0) > 0.25 * self.skin**2)
 
     def invalidate(self) -> None:
         """Force a rebuild at the next check (e.g. after a bond broke or walls changed)."""

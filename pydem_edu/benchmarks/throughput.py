@@ -1,0 +1,109 @@
+"""Throughput of the column collapse (../shared/bench/README.md), beside LAMMPS in the same run.
+
+Each measurement runs in a fresh child process pinned to one thread, so that its peak resident
+memory is its own; the figure of merit is particle-steps per second of the step loop (set-up
+excluded), the median over ``repeats`` runs.  With ``lammps=True`` the LAMMPS script of the shared
+folder runs the same problem between our repeats, and the ratio of medians is printed.
+
+    pydem-edu bench                       # N = 900, 3600, 14400; 20000 steps; 3 repeats
+    pydem-edu bench --sizes 60 --lammps   # N = 3600 only, with LAMMPS beside it
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+SINGLE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")}
+
+
+def measure_once(side: int, steps: int, track_energy: bool = False) -> dict[str, float]:
+    """Build and run the collapse in this process; loop seconds and peak RSS [MiB]."""
+    from pydem_edu.scenarios.column_collapse import column_collapse
+
+    sim = column_collapse(side, side, track_energy=track_energy)
+    start = time.perf_counter()
+    sim.run(steps=steps)
+    loop = time.perf_counter() - start
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {
+        "N": len(sim.bodies), "steps": steps, "loop_s": loop,
+        "particle_steps_per_s": len(sim.bodies) * steps / loop, "peak_rss_mib": peak_kib / 1024.0,
+        "rebuilds": sim._neighbours.rebuilds, "contacts": len(sim.contacts),
+        "kinetic_energy_J": sim.kinetic_energy(),
+    }
+
+
+def _child(side: int, steps: int, track_energy: bool) -> dict[str, float]:
+    env = {**os.environ, **SINGLE_THREAD}
+    code = ("import json, sys; from pydem_edu.benchmarks.throughput import measure_once; "
+            f"print(json.dumps(measure_once({side}, {steps}, {track_energy})))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _lammps(script: Path, side: int, steps: int) -> float | None:
+    env = {**os.environ, **SINGLE_THREAD}
+    out = subprocess.run(["bash", str(script), str(side), str(steps)], env=env, capture_output=True, text=True)
+    for line in out.stdout.splitlines():
+        if "particle_steps_per_s=" in line:
+            return float(line.split("particle_steps_per_s=")[1].split()[0])
+    sys.stderr.write(f"LAMMPS run failed:\n{out.stdout}\n{out.stderr}\n")
+    return None
+
+
+def default_lammps_script() -> Path:
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        candidate = parent / "shared" / "bench" / "lammps_throughput.sh"
+        if candidate.exists():
+            return candidate
+        candidate = parent.parent / "shared" / "bench" / "lammps_throughput.sh"
+        if candidate.exists():
+            return candidate
+    return Path("../shared/bench/lammps_throughput.sh")
+
+
+def run(sizes: list[int], steps: int, repeats: int, lammps: bool, lammps_script: Path | None = None,
+        track_energy: bool = False) -> list[dict[str, float]]:
+    """Measure every size; print one line per measurement and a summary; return the summary rows."""
+    script = lammps_script or default_lammps_script()
+    rows = []
+    for side in sizes:
+        ours, theirs, memory = [], [], []
+        for k in range(repeats):
+            result = _child(side, steps, track_energy)
+            ours.append(result["particle_steps_per_s"])
+            memory.append(result["peak_rss_mib"])
+            print(f"  pydem-edu N={result['N']} run {k + 1}: {result['particle_steps_per_s']:.4g} particle-steps/s, "
+                  f"loop {result['loop_s']:.2f} s, peak RSS {result['peak_rss_mib']:.0f} MiB, "
+                  f"{result['rebuilds']} rebuilds, {result['contacts']} contacts at the end", flush=True)
+            if lammps:
+                value = _lammps(script, side, steps)
+                if value is not None:
+                    theirs.append(value)
+                    print(f"  LAMMPS    N={side * side} run {k + 1}: {value:.4g} particle-steps/s", flush=True)
+        row = {"N": side * side, "steps": steps, "pydem_edu": statistics.median(ours),
+               "peak_rss_mib": statistics.median(memory)}
+        if theirs:
+            row["lammps"] = statistics.median(theirs)
+            row["ratio"] = row["pydem_edu"] / row["lammps"]
+        rows.append(row)
+    print("\nmedians (one core):")
+    print(f"{'N':>7} {'pydem-edu [p-steps/s]':>22} {'us/particle-step':>17} {'peak RSS [MiB]':>15}"
+          + (f" {'LAMMPS [p-steps/s]':>19} {'ratio':>6}" if lammps else ""))
+    for row in rows:
+        line = (f"{row['N']:>7} {row['pydem_edu']:>22.4g} {1e6 / row['pydem_edu']:>17.3f} {row['peak_rss_mib']:>15.0f}")
+        if "lammps" in row:
+            line += f" {row['lammps']:>19.4g} {row['ratio']:>6.3f}"
+        print(line)
+    if len(rows) > 1:
+        cost = [1.0 / r["pydem_edu"] for r in rows]
+        print(f"cost per particle-step, N={rows[-1]['N']} vs N={rows[0]['N']}: {cost[-1] / cost[0]:.2f}x")
+    return rows

@@ -1,0 +1,101 @@
+"""The ``pydem-edu`` command line: ``demo`` (a small avalanche with its figure) and ``bench``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from pydem_edu.energy import DISSIPATED
+    from pydem_edu.io import prepare_output_directory, write_csv, write_json
+    from pydem_edu.plot import avalanche_figure
+    from pydem_edu.recorders import Recorder
+    from pydem_edu.scenarios import at_rest, small_avalanche
+
+    out = prepare_output_directory(args.out, args.overwrite)
+    options = {"n_rows": 4, "n_columns": 12} if args.quick else {}
+    every = 200
+    series = Recorder(every=every, front=lambda s: float(s.disc_positions[:, 0].max()),
+                      kinetic=lambda s: s.energy.kinetic, residual=lambda s: s.energy.residual,
+                      **{k: (lambda s, k=k: getattr(s.energy, k)) for k in DISSIPATED})
+    frames = Recorder(every=every * 10, centers=lambda s: s.disc_positions,
+                      speed=lambda s: np.hypot(*s.bodies.velocity.T)[s.discs.body])
+    sim = small_avalanche(recorders=[series, frames], **options)
+    frames(sim)  # the initial state
+    print(sim)
+    print("pre-flight check:\n  " + "\n  ".join(sim.preflight_report.lines()))
+    start = time.perf_counter()
+    sim.run(until=at_rest, max_duration=args.max_time, check_every=every, progress=True)
+    wall = time.perf_counter() - start
+    data = series.as_arrays()
+    frames_data = frames.data
+    picks = np.unique(np.linspace(0, len(frames_data["time"]) - 1, 5).round().astype(int))
+    figure = avalanche_figure(
+        [frames_data["time"][k] for k in picks], [frames_data["centers"][k] for k in picks],
+        [frames_data["speed"][k] for k in picks], sim.discs.radius, sim.walls, data,
+        title=f"small avalanche: {len(sim.bodies)} B-type clumps, CRs = 0.3, CRd = 0.5, phi_m = delta = 25 deg",
+    )
+    figure.savefig(out / "avalanche.png", dpi=120)
+    write_csv(out / "timeseries.csv", data)
+    metrics = {
+        "bodies": len(sim.bodies), "discs": len(sim.discs), "dt_s": sim.dt, "simulated_time_s": sim.time,
+        "at_rest": at_rest(sim), "front_x_m": float(sim.disc_positions[:, 0].max()),
+        "rear_x_m": float(sim.disc_positions[:, 0].min()), "wall_time_s": wall,
+        "energy_J": sim.energy.as_dict(),
+        "balance_residual_over_dissipated": sim.energy.residual / max(sim.energy.dissipated, 1e-300),
+    }
+    write_json(out / "metrics.json", metrics)
+    print(f"front at x = {metrics['front_x_m']:.2f} m after {sim.time:.2f} s "
+          f"({'at rest' if metrics['at_rest'] else 'still moving'}); wall time {wall:.1f} s")
+    print(f"energy balance residual = {100 * metrics['balance_residual_over_dissipated']:.3f} % of the energy dissipated")
+    print(f"wrote {out / 'avalanche.png'}, {out / 'timeseries.csv'}, {out / 'metrics.json'}")
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from pydem_edu.benchmarks.throughput import run
+
+    sizes = [int(s) for s in args.sizes.split(",")]
+    run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
+        track_energy=args.track_energy)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    demo = commands.add_parser("demo", help="run a small avalanche to rest and draw it")
+    demo.add_argument("--out", default="demo", help="output directory (default: ./demo)")
+    demo.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
+    demo.add_argument("--quick", action="store_true", help="a smaller avalanche (a few seconds)")
+    demo.add_argument("--max-time", type=float, default=30.0, help="simulated seconds at most (default 30)")
+    demo.set_defaults(handler=_demo)
+
+    bench = commands.add_parser("bench", help="throughput of the column collapse (optionally beside LAMMPS)")
+    bench.add_argument("--sizes", default="30,60,120", help="column sides, comma-separated (N = side^2)")
+    bench.add_argument("--steps", type=int, default=20000)
+    bench.add_argument("--repeats", type=int, default=3)
+    bench.add_argument("--lammps", action="store_true", help="also run ../shared/bench/lammps_throughput.sh")
+    bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")
+    bench.add_argument("--track-energy", action="store_true", help="keep the energy ledger during the run")
+    bench.set_defaults(handler=_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except (FileExistsError, ValueError) as error:
+        print(f"pydem-edu {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

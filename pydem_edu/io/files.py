@@ -1,0 +1,50 @@
+"""Output files written atomically (write to a temporary name, then rename)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+
+def prepare_output_directory(path: str | Path, overwrite: bool) -> Path:
+    """Create ``path``; refuse an existing non-empty directory unless ``overwrite``."""
+    out = Path(path)
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise FileExistsError(f"output directory {str(out)!r} exists and is not empty; pass --overwrite to replace its files")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _plain(value: object) -> object:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def write_json(path: str | Path, data: Mapping[str, object]) -> None:
+    _atomic_write(Path(path), json.dumps({k: _plain(v) for k, v in data.items()}, indent=2) + "\n")
+
+
+def write_csv(path: str | Path, columns: Mapping[str, Sequence[float]]) -> None:
+    """Columns of equal length as a CSV with a header row."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    names = list(columns)
+    with tmp.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(names)
+        writer.writerows(zip(*(np.asarray(columns[n]).tolist() for n in names), strict=True))
+    os.replace(tmp, path)

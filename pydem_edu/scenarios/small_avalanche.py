@@ -1,0 +1,86 @@
+"""A small debris avalanche: a few hundred discs released on a slope -> arc -> flat profile.
+
+The README's first command runs it.  It is the paper's set-up (Figure 2) shrunk about
+twenty-fold: a 45 deg plane, a tangent arc, a horizontal run-out, particles of the paper's size
+and density (R = 0.3 m, 30 % dispersity, rho = 3283 kg/m^3, k = 1.5e8 N/m), the hysteretic
+restitution laws (CRd between particles, CRs with the bed) and Coulomb friction, no damping.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from contact_laws import ContactModel, Coulomb, HystereticCR
+from pydem_edu.bodies import Clump, Disc
+from pydem_edu.materials import Material
+from pydem_edu.simulation import Simulation
+from pydem_edu.walls import slope_arc_flat
+
+
+def small_avalanche(
+    n_rows: int = 6,
+    n_columns: int = 20,
+    slope_deg: float = 45.0,
+    release_height: float = 12.0,
+    arc_radius: float = 6.0,
+    flat_length: float = 60.0,
+    mean_radius: float = 0.3,
+    dispersity: float = 0.3,
+    particle_friction_deg: float = 25.0,
+    bed_friction_deg: float = 25.0,
+    CRd: float = 0.5,
+    CRs: float = 0.3,
+    particle_type: str = "B",
+    seed: int = 1,
+    **simulation_options: object,
+) -> Simulation:
+    """Particles in layers resting on the slope, the lowest at ``release_height`` [m] above the flat.
+
+    ``n_rows`` layers parallel to the slope of ``n_columns`` particles each; sizes scaled by a
+    factor uniform in [1 - dispersity/2, 1 + dispersity/2].  ``particle_type``: ``"A"`` discs of
+    radius R = mean_radius, ``"B"`` clumps of two R discs 1.2 R apart (the paper's types).
+    """
+    if particle_type not in ("A", "B"):
+        raise ValueError(f"particle_type = {particle_type!r}; allowed: 'A' (discs), 'B' (clumps)")
+    rng = np.random.default_rng(seed)
+    alpha = math.radians(slope_deg)
+    r_max = mean_radius * (1.0 + 0.5 * dispersity)
+    length = 2.0 * r_max * (1.6 if particle_type == "B" else 1.0)  # extent along the slope
+    spacing = length * 1.01
+    layer = 2.0 * r_max * 1.01
+    rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=particle_friction_deg)
+    bed = Material(kn=1.5e8, ks=1.5e8, friction_deg=bed_friction_deg)
+    walls = slope_arc_flat(slope_deg, release_height + 2.0 * n_columns * spacing * math.sin(alpha),
+                           arc_radius, flat_length, bed, back_length=5.0)
+    # the slope line through its top end, with unit vectors along it (down-slope) and normal to it
+    top = walls[1].start
+    down = np.array([math.cos(alpha), -math.sin(alpha)])
+    up_normal = np.array([math.sin(alpha), math.cos(alpha)])
+    # distance down the slope from the top to where the slope is at release_height
+    s0 = (top[1] - release_height) / math.sin(alpha) - n_columns * spacing
+    bodies = []
+    for row in range(n_rows):
+        for col in range(n_columns):
+            s = s0 + (col + 0.5 * (row % 2)) * spacing
+            h = r_max * 1.01 + row * layer
+            scale = 1.0 + dispersity * (rng.random() - 0.5)
+            center = top + s * down + h * up_normal
+            if particle_type == "A":
+                bodies.append(Disc(mean_radius * scale, rock, position=center))
+            else:
+                half = 0.6 * mean_radius * scale
+                bodies.append(Clump([(-half, 0.0, mean_radius * scale), (half, 0.0, mean_radius * scale)], rock,
+                                    position=center, angle=-alpha))
+    return Simulation(
+        bodies, walls,
+        particle_model=ContactModel(HystereticCR(CR=CRd), Coulomb()),
+        wall_model=ContactModel(HystereticCR(CR=CRs), Coulomb()),
+        **simulation_options,
+    )
+
+
+def at_rest(sim: Simulation, speed: float = 0.05) -> bool:
+    """True when no body moves faster than ``speed`` [m/s] (the stopping criterion of the demo)."""
+    return bool(np.max(np.hypot(*sim.bodies.velocity.T)) < speed)
