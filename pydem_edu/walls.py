@@ -174,28 +174,29 @@ class WallArrays:
     def __len__(self) -> int:
         return int(self.kind.shape[0])
 
-    def distance(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def distance(self, points: np.ndarray, wall: np.ndarray, open_ends: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Distance [m] and unit normal (wall -> point) for each (point, wall index) row.
 
-        Rows whose closest point would be an open end get distance = inf.
+        Rows whose closest point would be an open end get distance = inf, unless ``open_ends``
+        is False (the broad phase: a disc near the end of a wall must stay a candidate).
         """
         distance = np.full(len(wall), np.inf)
         normal = np.zeros((len(wall), 2))
         is_arc = self.kind[wall] == 1
         for rows, function in ((np.flatnonzero(~is_arc), self._segment), (np.flatnonzero(is_arc), self._arc)):
             if rows.size:
-                distance[rows], normal[rows] = function(points[rows], wall[rows])
+                distance[rows], normal[rows] = function(points[rows], wall[rows], open_ends)
         return distance, normal
 
-    def _segment(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _segment(self, points: np.ndarray, wall: np.ndarray, open_ends: bool) -> tuple[np.ndarray, np.ndarray]:
         start, end = self.p0[wall], self.p1[wall]
         direction = end - start
         s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
-        open_end = ((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])
+        open_end = (((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])) & open_ends
         closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
         return _distance_and_normal(points - closest, open_end)
 
-    def _arc(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _arc(self, points: np.ndarray, wall: np.ndarray, open_ends: bool) -> tuple[np.ndarray, np.ndarray]:
         center, radius = self.p0[wall], self.p1[wall, 0]
         radial = points - center
         rho = np.hypot(radial[:, 0], radial[:, 1])
@@ -209,7 +210,7 @@ class WallArrays:
         nearer0 = np.sum((points - end0) ** 2, axis=1) <= np.sum((points - end1) ** 2, axis=1)
         end = np.where(nearer0[:, None], end0, end1)
         closest = np.where(within[:, None], on_circle, end)
-        open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1])
+        open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1]) & open_ends
         return _distance_and_normal(points - closest, open_end)
 
 

@@ -84,7 +84,7 @@ class NeighbourList:
         if len(walls) and n:
             wall_disc = np.repeat(np.arange(n), len(walls))
             wall = np.tile(np.arange(len(walls)), n)
-            distance, _ = walls.distance(disc_positions[wall_disc], wall)
+            distance, _ = walls.distance(disc_positions[wall_disc], wall, open_ends=False)
             near = (distance - radius[wall_disc] < self.skin) & ~disc_fixed[wall_disc]
             wall_disc, wall = wall_disc[near], wall[near]
         else:

@@ -36,9 +36,13 @@ def column_collapse(
     track_energy: bool = False,
     dt: float | None = None,
     skin: float = 0.45,
+    model: ContactModel | None = None,
     **simulation_options: object,
 ) -> Simulation:
-    """Build the benchmark's column collapse (see the module docstring); returns the Simulation."""
+    """Build the benchmark's column collapse (see the module docstring); returns the Simulation.
+
+    ``model`` replaces the benchmark's contact model (for particles and floor alike).
+    """
     if nx < 1 or ny < 1:
         raise ValueError(f"nx = {nx!r} and ny = {ny!r} must be integers >= 1")
     rng = np.random.default_rng(seed)
@@ -54,7 +58,7 @@ def column_collapse(
     bodies = [Disc(r, particle, position=(px, py)) for r, px, py in zip(radii, x, y, strict=True)]
     width = nx * spacing
     walls = [Segment((-3.0 * width, 0.0), (3.0 * width, 0.0), floor)]
-    model = ContactModel(LinearDashpot(e=restitution), Coulomb())
+    model = model or ContactModel(LinearDashpot(e=restitution), Coulomb())
     if dt is None:
         m_min = DENSITY * math.pi * (MEAN_RADIUS * (1.0 - DISPERSITY)) ** 2
         dt = 0.2 * math.sqrt(m_min / CONTACT_STIFFNESS)

@@ -1,0 +1,56 @@
+"""Small scenes shared by the tests (built from the public API)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from contact_laws import Bond, ContactModel, Coulomb, Frictionless, HystereticCR, LinearElastic
+from pydem_edu import Clump, Cluster, Disc, Material, Segment, Simulation
+
+ROCK = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=25.0)
+BED = Material(kn=1.5e8, ks=1.5e8, friction_deg=25.0)
+
+
+def mixed_bodies(rng: np.random.Generator, n_side: int = 4, spacing: float = 1.3, speed: float = 3.0,
+                 offset=(0.0, 0.0), turn: float = 0.0) -> list:
+    """Discs, B-type clumps and C-type clusters on a grid with random velocities and spins.
+
+    ``offset`` and ``turn`` [rad] move and rotate the whole scene (for frame-invariance tests).
+    """
+    c, s = np.cos(turn), np.sin(turn)
+    rot = np.array([[c, -s], [s, c]])
+    bodies = []
+    for k in range(n_side * n_side):
+        p = rot @ np.array([(k % n_side) * spacing, (k // n_side) * spacing]) + offset
+        v = rot @ (rng.uniform(-speed, speed, 2))
+        w = rng.uniform(-2.0, 2.0)
+        a = rng.uniform(0, np.pi) + turn
+        kind = k % 3
+        if kind == 0:
+            bodies.append(Disc(rng.uniform(0.25, 0.35), ROCK, position=p, angle=a, velocity=v, angular_velocity=w))
+        elif kind == 1:
+            bodies.append(Clump([(-0.18, 0.0, 0.3), (0.18, 0.0, 0.3)], ROCK, position=p, angle=a, velocity=v,
+                                angular_velocity=w))
+        else:
+            bodies.append(Cluster([(-0.2625, 0.0, 0.3), (0.2625, 0.0, 0.225)], ROCK, position=p, angle=a,
+                                  velocity=v, angular_velocity=w))
+    return bodies
+
+
+def momenta(sim: Simulation) -> tuple[np.ndarray, float]:
+    """Linear momentum (2,) [kg m/s] and angular momentum about the origin [kg m^2/s]."""
+    b = sim.bodies
+    p = (b.mass[:, None] * b.velocity).sum(axis=0)
+    orbital = b.mass * (b.position[:, 0] * b.velocity[:, 1] - b.position[:, 1] * b.velocity[:, 0])
+    return p, float(np.sum(orbital + b.inertia * b.angular_velocity))
+
+
+def frictional_model(cr: float = 0.5) -> ContactModel:
+    return ContactModel(HystereticCR(CR=cr), Coulomb())
+
+
+def elastic_frictionless() -> ContactModel:
+    return ContactModel(LinearElastic(), Frictionless())
+
+
+__all__ = ["BED", "ROCK", "Bond", "Segment", "elastic_frictionless", "frictional_model", "mixed_bodies", "momenta"]
