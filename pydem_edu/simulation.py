@@ -41,8 +41,10 @@ from pydem_edu.state import BodyArrays, assemble
 from pydem_edu.validation import require_in_range, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
 
-#: engine-kept history of every contact (beside the laws' own fields)
-_ENGINE_FIELDS = ("overlap", "applied_normal_force", "applied_shear_force", "stored_normal", "stored_shear")
+#: engine-kept history of every contact (beside the laws' own fields): the overlap of the last
+#: step (for dU_n), and, for the energy ledger, the applied forces and stored energies
+_ENGINE_FIELDS = ("overlap",)
+_LEDGER_FIELDS = ("applied_normal_force", "applied_shear_force", "stored_normal", "stored_shear")
 
 
 @dataclass
@@ -81,9 +83,9 @@ class ContactArrays:
 class _ContactSet:
     """Candidate pairs of one kind (particle-particle or particle-wall) and their history."""
 
-    def __init__(self, model: ContactModel) -> None:
+    def __init__(self, model: ContactModel, track_energy: bool) -> None:
         self.model = model
-        self.history = PairHistory(model.history_fields + _ENGINE_FIELDS)
+        self.history = PairHistory(model.history_fields + _ENGINE_FIELDS + (_LEDGER_FIELDS if track_energy else ()))
         self.first = np.zeros(0, dtype=np.int64)  # disc rows
         self.second = np.zeros(0, dtype=np.int64)  # disc rows (pairs) or wall rows (walls)
         self.kn = self.ks = self.tan_friction = self.effective_mass = np.zeros(0)
@@ -184,8 +186,8 @@ class Simulation:
             0.4 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
         )
         self._neighbours = NeighbourList(self.skin)
-        self._pairs = _ContactSet(self.particle_model)
-        self._wall_contacts = _ContactSet(self.wall_model)
+        self._pairs = _ContactSet(self.particle_model, self.track_energy)
+        self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
 
         self.time = 0.0
         self.step_count = 0
@@ -320,7 +322,7 @@ class Simulation:
         drop = set(int(i) for i in indices)
         self.walls = [w for k, w in enumerate(self.walls) if k not in drop]
         self._wall_arrays = WallArrays.from_walls(self.walls)
-        self._wall_contacts = _ContactSet(self.wall_model)
+        self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
         self._rebuild(self._disc_positions())
 
     def __repr__(self) -> str:
@@ -510,14 +512,12 @@ class Simulation:
         if np.any(overlap > self.max_overlap_fraction * contact_set.smaller_radius[rows]):
             self._overlap_error(contact_set, g, is_wall)
         new_history["overlap"] = overlap
-        new_history["applied_normal_force"] = normal_force
-        new_history["applied_shear_force"] = shear_force
         if self.track_energy:
+            new_history["applied_normal_force"] = normal_force
+            new_history["applied_shear_force"] = shear_force
             stored_n, stored_s = contact_set.model.stored_energy(batch, normal_force, shear_force, new_history)
             new_history["stored_normal"], new_history["stored_shear"] = stored_n, stored_s
             self._book_contact_energy(contact_set, g, batch, normal_force, shear_force, previous, stored_n, stored_s)
-        else:
-            new_history["stored_normal"] = new_history["stored_shear"] = np.zeros(len(rows))
         history.scatter(rows, new_history)
         if g.signed_overlap is not None:
             # keep the gap (< 0) of every candidate: the ledger's work in the step a contact

@@ -180,6 +180,8 @@ class WallArrays:
         Rows whose closest point would be an open end get distance = inf, unless ``open_ends``
         is False (the broad phase: a disc near the end of a wall must stay a candidate).
         """
+        if not np.any(self.kind):  # segments only (the common case): no split
+            return self._segment(points, wall, open_ends)
         distance = np.full(len(wall), np.inf)
         normal = np.zeros((len(wall), 2))
         is_arc = self.kind[wall] == 1

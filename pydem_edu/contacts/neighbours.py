@@ -70,7 +70,7 @@ class NeighbourList:
         self.rebuilds += 1
         n = len(radius)
         if n > 1:
-            tree = cKDTree(disc_positions)
+            tree = cKDTree(disc_positions, balanced_tree=False, compact_nodes=False)  # faster to build
             pairs = tree.query_pairs(2.0 * float(radius.max()) + self.skin, output_type="ndarray")
         else:
             pairs = np.zeros((0, 2), dtype=np.int64)

@@ -15,7 +15,7 @@ import numpy as np
 
 from contact_laws import ContactModel, Coulomb, LinearDashpot
 from pydem_edu.bodies import Disc
-from pydem_edu.integrators import Integrator, VelocityVerlet
+from pydem_edu.integrators import Integrator, Leapfrog
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
 from pydem_edu.walls import Segment
@@ -64,6 +64,6 @@ def column_collapse(
         dt = 0.2 * math.sqrt(m_min / CONTACT_STIFFNESS)
     return Simulation(
         bodies, walls, particle_model=model, wall_model=model,
-        integrator=integrator or VelocityVerlet(), dt=dt, skin=skin, track_energy=track_energy,
+        integrator=integrator or Leapfrog(), dt=dt, skin=skin, track_energy=track_energy,
         **simulation_options,
     )
