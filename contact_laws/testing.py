@@ -50,7 +50,7 @@ def _check_shapes_and_independence(law, rng, failures, call) -> None:
     n = 16
     batch = _batch(rng, n)
     history = law.new_history(n)
-    for name, values in history.items():
+    for name in history:
         history[name] = np.abs(rng.normal(0.0, 1.0, n)) * (1e3 if "force" in name else 1e-4)
     if set(history) != set(law.history_fields):
         failures.append(f"new_history() keys {sorted(history)} differ from history_fields {law.history_fields}")

@@ -694,4 +694,6 @@ class _ProgressBar:
 
     def finish(self, steps: int, elapsed: float) -> None:
         rate = steps / elapsed if elapsed > 0 else float("inf")
-        sys.stderr.write(("\r" if self.interactive else "") + f"{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)" + " " * 20 + "\n")
+        text = f"{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)"
+        sys.stderr.write(("\r" + text + " " * 20) if self.interactive else text)
+        sys.stderr.write("\n")

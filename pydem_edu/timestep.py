@@ -37,8 +37,10 @@ class TimeStepReport:
 
     def lines(self) -> list[str]:
         out = [
-            f"stability limit dt_crit = {self.stability_limit:.4g} s; shortest contact period T = {self.contact_period:.4g} s",
-            f"self-weight overlap = {self.self_weight_overlap:.4g} m = {100 * self.self_weight_overlap_ratio:.3g} % of the radius",
+            f"stability limit dt_crit = {self.stability_limit:.4g} s; "
+            f"shortest contact period T = {self.contact_period:.4g} s",
+            f"self-weight overlap = {self.self_weight_overlap:.4g} m = "
+            f"{100 * self.self_weight_overlap_ratio:.3g} % of the radius",
         ]
         if self.dt is not None:
             out.append(
@@ -107,7 +109,8 @@ def check(report: TimeStepReport, dt: float, max_overlap_ratio: float) -> None:
     if report.self_weight_overlap_ratio > max_overlap_ratio:
         raise PreflightError(
             "stiffness too low for rigid grains: a body would sink "
-            f"{report.self_weight_overlap:.4g} m = {report.self_weight_overlap_ratio:.3g} radii into its support under its own weight "
+            f"{report.self_weight_overlap:.4g} m = {report.self_weight_overlap_ratio:.3g} radii into its support "
+            "under its own weight "
             f"(allowed: {max_overlap_ratio:.3g} radii, max_self_weight_overlap).  Raise kn (NOTES section 1: the "
             "printed Table 1 particle stiffness 1.5e3 N/m is unusable; the default is 1.5e8 N/m)"
         )

@@ -103,7 +103,8 @@ def slope_arc_flat(
     runs ``flat_length`` [m] to the right.  ``back_length`` > 0 adds a short horizontal ledge
     behind the top.  The arc spans Rc(1 - cos a) of height and Rc sin a of horizontal distance.
     """
-    alpha = math.radians(require_in_range("slope_deg", slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg"))
+    alpha = math.radians(
+        require_in_range("slope_deg", slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg"))
     arc_radius = require_positive("arc_radius", arc_radius, "m")
     flat_length = require_positive("flat_length", flat_length, "m")
     tangent = np.array([foot_x - arc_radius * math.sin(alpha), arc_radius * (1.0 - math.cos(alpha))])

@@ -6,8 +6,18 @@ import numpy as np
 import pytest
 
 from contact_laws import Bond, ContactModel, Coulomb, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
-from pydem_edu import (Arc, Clump, Cluster, CundallLocalDamping, Disc, Material, PreflightError, Segment, Simulation,
-                       SimulationError)
+from pydem_edu import (
+    Arc,
+    Clump,
+    Cluster,
+    CundallLocalDamping,
+    Disc,
+    Material,
+    PreflightError,
+    Segment,
+    Simulation,
+    SimulationError,
+)
 from tests.helpers import BED, ROCK
 
 

@@ -39,7 +39,7 @@ def _stored_energy_error(dt_safety: float) -> float:
     sim.step()
     e0 = sim.energy.stored
     worst = 0.0
-    steps = int(round(0.3 / sim.dt))
+    steps = round(0.3 / sim.dt)
     for _ in range(steps):
         sim.step()
         worst = max(worst, abs(sim.energy.stored - e0))

@@ -30,7 +30,7 @@ def small_overlap(kn: float, r: float, rho: float, v: float) -> bool:
 @pytest.mark.parametrize("law_class", [HystereticCR, WaltonBraun])
 @pytest.mark.parametrize("against_wall", [True, False], ids=["disc-wall", "disc-disc"])
 @given(cr=CR, kn=stiffness, r=radius, rho=density, v=speed)
-def test_energy_ratio_equals_CR(law_class, against_wall, cr, kn, r, rho, v):
+def test_energy_ratio_equals_cr(law_class, against_wall, cr, kn, r, rho, v):
     assume(small_overlap(kn, r, rho, v))
     result = normal_impact(law_class(CR=cr), speed=v, radius=r, density=rho, kn=kn, against_wall=against_wall)
     assert result.energy_ratio == pytest.approx(cr, rel=0.03)

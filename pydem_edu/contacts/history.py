@@ -26,7 +26,10 @@ class PairHistory:
         sorted_keys = self.keys[order]
         slot = np.searchsorted(sorted_keys, new_keys)
         slot_clipped = np.minimum(slot, max(len(sorted_keys) - 1, 0))
-        found = (slot < len(sorted_keys)) & (sorted_keys[slot_clipped] == new_keys) if len(sorted_keys) else np.zeros(len(new_keys), bool)
+        if len(sorted_keys):
+            found = (slot < len(sorted_keys)) & (sorted_keys[slot_clipped] == new_keys)
+        else:
+            found = np.zeros(len(new_keys), dtype=bool)
         source = order[slot_clipped[found]]
         for f in self.fields:
             values = np.zeros(len(new_keys))
