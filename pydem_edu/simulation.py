@@ -14,7 +14,6 @@ Every stage is a vectorized NumPy expression over arrays of discs or contacts.
 from __future__ import annotations
 
 import math
-import sys
 import time as wallclock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -36,6 +35,7 @@ from pydem_edu.damping import Damping, NoDamping
 from pydem_edu.energy import EnergyLedger
 from pydem_edu.errors import PreflightError, SimulationError
 from pydem_edu.integrators import Integrator, Leapfrog
+from pydem_edu.progress import ProgressBar
 from pydem_edu.recorders import Recorder
 from pydem_edu.state import BodyArrays, assemble
 from pydem_edu.validation import require_in_range, require_positive, require_vector
@@ -297,7 +297,7 @@ class Simulation:
             guard = round(require_positive("max_duration", max_duration, "s") / self.dt)
             target_steps = guard if target_steps is None else min(target_steps, guard)
         start_step, start_wall = self.step_count, wallclock.perf_counter()
-        bar = _ProgressBar(self, target_steps) if progress else None
+        bar = ProgressBar(self, target_steps) if progress else None
         done = 0
         while target_steps is None or done < target_steps:
             self.step()
@@ -669,31 +669,3 @@ class Simulation:
             # the first step's ledger (time dt/2 for leapfrog) fixes the reference
             e.initial_total = e.total
 
-
-class _ProgressBar:
-    """A one-line text progress bar on stderr: steps, simulated time, wall time and ETA."""
-
-    def __init__(self, sim: Simulation, total_steps: int | None) -> None:
-        self.sim, self.total, self.last_print = sim, total_steps, -1.0
-        self.interactive = sys.stderr.isatty()
-
-    def update(self, done: int, elapsed: float) -> None:
-        # a terminal gets a bar redrawn twice a second; a log file a line every 15 s
-        if elapsed - self.last_print < (0.5 if self.interactive else 15.0):
-            return
-        self.last_print = elapsed
-        if self.total:
-            fraction = done / self.total
-            eta = elapsed * (1.0 - fraction) / max(fraction, 1e-12)
-            bar = "#" * int(30 * fraction)
-            text = f"[{bar:<30s}] {100 * fraction:5.1f}%  t = {self.sim.time:.4g} s  ETA {eta:6.1f} s"
-        else:
-            text = f"step {self.sim.step_count}  t = {self.sim.time:.4g} s  elapsed {elapsed:6.1f} s"
-        sys.stderr.write(("\r" + text) if self.interactive else (text + "\n"))
-        sys.stderr.flush()
-
-    def finish(self, steps: int, elapsed: float) -> None:
-        rate = steps / elapsed if elapsed > 0 else float("inf")
-        text = f"{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)"
-        sys.stderr.write(("\r" + text + " " * 20) if self.interactive else text)
-        sys.stderr.write("\n")

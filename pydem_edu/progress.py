@@ -1,0 +1,38 @@
+"""A one-line progress report for long runs (simulated time, wall time, ETA)."""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pydem_edu.simulation import Simulation
+
+
+class ProgressBar:
+    """A one-line text progress bar on stderr: steps, simulated time, wall time and ETA."""
+
+    def __init__(self, sim: Simulation, total_steps: int | None) -> None:
+        self.sim, self.total, self.last_print = sim, total_steps, -1.0
+        self.interactive = sys.stderr.isatty()
+
+    def update(self, done: int, elapsed: float) -> None:
+        # a terminal gets a bar redrawn twice a second; a log file a line every 15 s
+        if elapsed - self.last_print < (0.5 if self.interactive else 15.0):
+            return
+        self.last_print = elapsed
+        if self.total:
+            fraction = done / self.total
+            eta = elapsed * (1.0 - fraction) / max(fraction, 1e-12)
+            bar = "#" * int(30 * fraction)
+            text = f"[{bar:<30s}] {100 * fraction:5.1f}%  t = {self.sim.time:.4g} s  ETA {eta:6.1f} s"
+        else:
+            text = f"step {self.sim.step_count}  t = {self.sim.time:.4g} s  elapsed {elapsed:6.1f} s"
+        sys.stderr.write(("\r" + text) if self.interactive else (text + "\n"))
+        sys.stderr.flush()
+
+    def finish(self, steps: int, elapsed: float) -> None:
+        rate = steps / elapsed if elapsed > 0 else float("inf")
+        text = f"{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)"
+        sys.stderr.write(("\r" + text + " " * 20) if self.interactive else text)
+        sys.stderr.write("\n")
