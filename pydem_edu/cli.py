@@ -34,7 +34,7 @@ def _demo(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - start
     data = series.as_arrays()
     frames_data = frames.data
-    picks = np.unique(np.linspace(0, len(frames_data["time"]) - 1, 5).round().astype(int))
+    picks = np.unique(np.linspace(0, len(frames_data["time"]) - 1, 4).round().astype(int))
     figure = avalanche_figure(
         [frames_data["time"][k] for k in picks], [frames_data["centers"][k] for k in picks],
         [frames_data["speed"][k] for k in picks], sim.discs.radius, sim.walls, data,

@@ -71,8 +71,9 @@ def test_linear_elastic_energy_conserved_and_error_shrinks_with_dt():
     ],
     ids=["hysteretic", "dashpot", "cundall-damping"],
 )
-def test_energy_ledger_balances_on_dense_collapse(model, damping):
-    sim = column_collapse(10, 10, track_energy=True, damping=damping, model=model)
+@pytest.mark.parametrize("integrator", [Leapfrog, VelocityVerlet])
+def test_energy_ledger_balances_on_dense_collapse(model, damping, integrator):
+    sim = column_collapse(10, 10, track_energy=True, damping=damping, model=model, integrator=integrator())
     sim.run(duration=1.5)
     e = sim.energy
     assert e.dissipated > 0.05 * abs(e.gravitational)

@@ -32,7 +32,7 @@ class CrossTalk(NormalLaw):
     """A broken law: each contact's force depends on the others in the batch."""
 
     def normal_force(self, batch, history):
-        return batch.kn * batch.overlap + np.mean(batch.overlap), history
+        return batch.kn * batch.overlap + 1e6 * np.sum(batch.overlap), history
 
     def stored_energy(self, batch, normal_force, history):
         return 0.5 * batch.kn * batch.overlap**2

@@ -38,41 +38,44 @@ def draw_discs(ax: plt.Axes, centers: np.ndarray, radii: np.ndarray, values: np.
 def avalanche_figure(times: Sequence[float], centers: Sequence[np.ndarray], speeds: Sequence[np.ndarray],
                      radii: np.ndarray, walls: Sequence[Wall], series: dict[str, np.ndarray],
                      title: str = "") -> plt.Figure:
-    """Snapshots (top, coloured by speed [m/s]), front position and energy ledger against time.
+    """Four snapshots coloured by speed [m/s], then the front position and the energy ledger in time.
 
+    ``times``, ``centers`` and ``speeds`` give the snapshots (the first four are drawn);
     ``series`` holds arrays ``time``, ``front`` and any energy terms (``kinetic``,
     ``dissipated_normal``, ``dissipated_friction``, ...), all SI.
     """
-    fig = plt.figure(figsize=(12, 8), layout="constrained")
-    grid = fig.add_gridspec(2, 2, height_ratios=[1.3, 1.0])
-    ax = fig.add_subplot(grid[0, :])
-    vmax = max(float(np.max(s)) for s in speeds) or 1.0
-    alphas = np.linspace(0.35, 1.0, len(times))
-    collection = None
-    for t, c, s, a in zip(times, centers, speeds, alphas, strict=True):
-        collection = draw_discs(ax, c, radii, s, vmin=0.0, vmax=vmax)
-        collection.set_alpha(a)
-        top = c[np.argmax(c[:, 1])]
-        ax.annotate(f"{t:.1f} s", top, textcoords="offset points", xytext=(0, 8), ha="center", fontsize=8)
-    draw_walls(ax, walls)
+    fig = plt.figure(figsize=(13, 10), layout="constrained")
+    grid = fig.add_gridspec(3, 2, height_ratios=[1.0, 1.0, 1.1])
+    vmax = max(float(np.max(s)) for s in speeds[:4]) or 1.0
     all_c = np.vstack(centers)
     pad = 3.0
-    ax.set_xlim(all_c[:, 0].min() - pad, all_c[:, 0].max() + pad)
-    ax.set_ylim(min(-1.0, all_c[:, 1].min() - pad), all_c[:, 1].max() + pad)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title(title or "snapshots (colour: speed)")
+    xlim = (all_c[:, 0].min() - pad, all_c[:, 0].max() + pad)
+    ylim = (min(-1.0, all_c[:, 1].min() - pad), all_c[:, 1].max() + pad)
+    collection = None
+    snapshot_axes = []
+    for k, (t, c, s) in enumerate(zip(times[:4], centers[:4], speeds[:4], strict=False)):
+        ax = fig.add_subplot(grid[k // 2, k % 2])
+        snapshot_axes.append(ax)
+        draw_walls(ax, walls)
+        collection = draw_discs(ax, c, radii, s, vmin=0.0, vmax=vmax)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {t:.1f} s", fontsize=10)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
     if collection is not None:
-        fig.colorbar(collection, ax=ax, label="speed [m/s]", shrink=0.8)
+        fig.colorbar(collection, ax=snapshot_axes, label="speed [m/s]", shrink=0.7)
+    if title:
+        fig.suptitle(title)
 
-    ax_front = fig.add_subplot(grid[1, 0])
+    ax_front = fig.add_subplot(grid[2, 0])
     ax_front.plot(series["time"], series["front"], color="C3")
     ax_front.set_xlabel("time [s]")
     ax_front.set_ylabel("front position x [m]")
     ax_front.grid(alpha=0.3)
 
-    ax_energy = fig.add_subplot(grid[1, 1])
+    ax_energy = fig.add_subplot(grid[2, 1])
     for key, label in (("kinetic", "kinetic"), ("dissipated_normal", "dissipated: normal (CR)"),
                        ("dissipated_friction", "dissipated: friction"), ("dissipated_damping", "dissipated: damping"),
                        ("residual", "balance residual")):
