@@ -319,7 +319,10 @@ class Simulation:
 
     def remove_walls(self, indices: Sequence[int]) -> None:
         """Delete walls (e.g. the box around a settled mass); their contacts vanish."""
-        drop = set(int(i) for i in indices)
+        drop = {int(i) for i in indices}
+        # the energy still stored in the deleted walls' contacts is lost with them
+        self.energy.dissipated_normal += self._wall_contacts.stored[0]
+        self.energy.dissipated_friction += self._wall_contacts.stored[1]
         self.walls = [w for k, w in enumerate(self.walls) if k not in drop]
         self._wall_arrays = WallArrays.from_walls(self.walls)
         self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
@@ -452,7 +455,7 @@ class Simulation:
         self._increment_dt = self.dt
         return damped_force, damped_moment
 
-    def _contact_kinematics(self, rows_first: np.ndarray, body_a: np.ndarray, reach_a: np.ndarray,
+    def _contact_kinematics(self, body_a: np.ndarray, reach_a: np.ndarray,
                             body_b: np.ndarray | None, reach_b: np.ndarray | None, normal_x: np.ndarray,
                             normal_y: np.ndarray, disc_a: np.ndarray, disc_b: np.ndarray | None,
                             arm_x: np.ndarray | None, arm_y: np.ndarray | None):
@@ -496,7 +499,7 @@ class Simulation:
             second = contact_set.second[rows]
             reach_b = contact_set.radius_sum[rows] - radius_a - 0.5 * overlap
         a_x, a_y, b_x, b_y, v_x, v_y = self._contact_kinematics(
-            first, body_a, radius_a - 0.5 * overlap, body_b, reach_b, n_x, n_y, first, second, arm_x, arm_y)
+            body_a, radius_a - 0.5 * overlap, body_b, reach_b, n_x, n_y, first, second, arm_x, arm_y)
         batch = ContactBatch(
             overlap=overlap,
             overlap_increment=overlap - np.maximum(previous["overlap"], 0.0),
@@ -581,7 +584,7 @@ class Simulation:
         overlap = radius_a + radius_b - distance
         body_a, body_b = self.discs.body[a], self.discs.body[b]
         a_x, a_y, b_x, b_y, v_x, v_y = self._contact_kinematics(
-            a, body_a, radius_a - 0.5 * overlap, body_b, radius_b - 0.5 * overlap, n_x, n_y, a, b, arm_x, arm_y)
+            body_a, radius_a - 0.5 * overlap, body_b, radius_b - 0.5 * overlap, n_x, n_y, a, b, arm_x, arm_y)
         omega = self.bodies.angular_velocity
         batch = BondBatch(
             stretch=overlap - bonds.rest_overlap,

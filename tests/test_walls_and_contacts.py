@@ -94,3 +94,18 @@ def test_history_carried_across_rebuilds():
     assert abs(sim.bodies.velocity[0] @ down) < 1e-3
     assert abs(sim.bodies.position[0] @ down) < 1e-3, "it has not crept down the slope"
     assert np.all(np.abs(sim.contacts.shear_force) > 0.0)
+
+
+def test_removing_walls_releases_the_bodies_and_keeps_the_ledger_balanced():
+    """A disc resting in a V of two walls falls when they are deleted; the ledger still balances."""
+    bodies = [Disc(0.3, ROCK, position=(0.0, 0.3 * math.sqrt(2.0) - 1e-4))]
+    walls = [Segment((-2.0, 2.0), (0.0, 0.0), BED), Segment((0.0, 0.0), (2.0, 2.0), BED),
+             Segment((-5.0, -3.0), (5.0, -3.0), BED)]
+    sim = Simulation(bodies, walls, ContactModel(HystereticCR(0.5), Coulomb()))
+    sim.run(duration=0.3)
+    assert len(sim.contacts) == 2 and abs(sim.bodies.velocity[0, 1]) < 1e-2
+    sim.remove_walls([0, 1])
+    assert len(sim.walls) == 1
+    sim.run(duration=0.5)
+    assert sim.bodies.velocity[0, 1] == pytest.approx(-9.81 * 0.5, rel=0.01), "it falls freely once the V is gone"
+    assert abs(sim.energy.residual) < 1e-3 * abs(sim.energy.gravitational) + 1.0
