@@ -30,7 +30,7 @@ def test_fahrboeschung_column_is_atan_h_over_l():
 
 
 def test_unknown_preset_names_the_valid_ones():
-    with pytest.raises(KeyError, match="Did you mean 'model3'.*Valid presets: model1"):
+    with pytest.raises(KeyError, match=r"Did you mean 'model3'\?.*Valid presets: model1"):
         preset("modle3")
 
 
@@ -40,7 +40,7 @@ def test_geometry_of_the_box_and_the_profile():
     assert c0[1] == pytest.approx(364.6)
     assert np.hypot(*(c1 - c0)) == pytest.approx(86.7)
     assert np.hypot(*(c2 - c3)) == pytest.approx(86.7 - 2 * 17.3 / math.tan(math.radians(30.0)))  # ~26.8 m top
-    slope, arc, flat = g.profile(BED)
+    slope, _arc, _flat = g.profile(BED)
     # the box's base lies on the slope line
     direction = (slope.end - slope.start) / np.hypot(*(slope.end - slope.start))
     for corner in (c0, c1):

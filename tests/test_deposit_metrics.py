@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from pydem_edu import Segment
-from pydem_edu.measure import (deposit_metrics, front_position, gap_rule_extent, rear_position, spread, thickness,
-                               travel_angle)
+from pydem_edu.measure import deposit_metrics, front_position, gap_rule_extent, rear_position, spread, thickness, travel_angle
 from tests.helpers import BED
 
 D = 0.6  # mean diameter [m]
