@@ -47,6 +47,7 @@ def test_geometry_of_the_box_and_the_profile():
         offset = corner - slope.start
         assert abs(offset[0] * direction[1] - offset[1] * direction[0]) < 1e-9
     assert slope.end[1] == pytest.approx(45.0 * (1 - math.cos(math.radians(45.0))))
-    area = 0.5 * abs(np.cross(c1 - c0, c2 - c0) + np.cross(c2 - c0, c3 - c0))
+    x, y = np.array([c0, c1, c2, c3]).T
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))  # shoelace
     assert area == pytest.approx(0.5 * (86.7 + 86.7 - 2 * 17.3 / math.tan(math.radians(30.0))) * 17.3)
     assert len(g.box_walls(BED)) == 3
