@@ -1,4 +1,9 @@
-"""The ``pydem-edu`` command line: ``demo`` (a small avalanche with its figure) and ``bench``."""
+"""The ``pydem-edu`` command line.
+
+``run`` (a section 3 avalanche: a Table 2 preset or a scenario file), ``scenario`` (print a
+preset as an editable TOML file), ``table2`` (several models side by side with the paper),
+``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
+"""
 
 from __future__ import annotations
 
@@ -66,9 +71,78 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load_scenario(name: str, quick: bool):
+    from pydem_edu.scenarios.avalanche import QUICK, AvalancheScenario
+
+    if name.endswith(".toml"):
+        scenario = AvalancheScenario.from_toml(name)
+        return scenario.replace(**QUICK) if quick else scenario
+    return AvalancheScenario.from_preset(name, quick=quick)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pydem_edu.io import prepare_output_directory
+    from pydem_edu.runs.avalanche import run_avalanche
+
+    scenario = _load_scenario(args.scenario, args.quick)
+    out = Path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
+    metrics = run_avalanche(scenario, out, cache_dir=args.cache, progress=True, vtk=not args.no_vtk,
+                            animation=not args.no_animation, resume=args.resume)
+    ours, paper = metrics["ours"], metrics["paper"] or {}
+    print(f"{scenario.name}: {metrics['stop_reason']} after {metrics['simulated_time_after_release_s']:.1f} s "
+          f"(wall {metrics['wall_time_s']['total']:.0f} s)")
+    for key in ("L", "F", "G", "sigma", "Lf", "Tf", "V_m", "zeta", "N_d", "N_c"):
+        value = ours.get(key)
+        text = "n/a" if value is None else f"{value:.4g}"
+        print(f"  {key:6s} ours {text:>10s}" + (f"   paper {paper[key]:.4g}" if key in paper else ""))
+    print(f"wrote {out}/metrics.json, timeseries.csv, profile.csv, final_state.npz, avalanche.png, timeseries.png"
+          + ("" if args.no_vtk else ", vtk/") + ("" if args.no_animation else ", animation"))
+    return 0
+
+
+def _scenario(args: argparse.Namespace) -> int:
+    sys.stdout.write(_load_scenario(args.scenario, args.quick).to_toml())
+    return 0
+
+
+def _table2(args: argparse.Namespace) -> int:
+    from pydem_edu.runs.table2 import run_table2
+
+    models = None if args.models is None else [m if m.startswith("model") else f"model{m}" for m in args.models.split(",")]
+    run_table2(Path(args.out), models=models, quick=args.quick, workers=args.workers, overwrite=args.overwrite,
+               runs_dir=Path(args.runs_dir) if args.runs_dir else None, cache_dir=args.cache)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
+
+    run = commands.add_parser("run", help="run a section 3 avalanche (a Table 2 preset or a scenario .toml) to rest")
+    run.add_argument("scenario", help="model1 ... model15, model8b, or a scenario file (see `pydem-edu scenario`)")
+    run.add_argument("--out", required=True, help="output directory")
+    run.add_argument("--quick", action="store_true", help="the reduced version: 9 times fewer, 3 times larger particles")
+    run.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
+    run.add_argument("--resume", action="store_true", help="continue an interrupted run from OUT/checkpoint.pkl")
+    run.add_argument("--no-vtk", action="store_true", help="skip the VTK frames")
+    run.add_argument("--no-animation", action="store_true", help="skip the animation")
+    run.add_argument("--cache", default=None, help="directory of reusable REDF packings (default: none)")
+    run.set_defaults(handler=_run)
+
+    scenario = commands.add_parser("scenario", help="print a preset as a TOML scenario file to copy and edit")
+    scenario.add_argument("scenario", help="model1 ... model15, model8b (or a .toml file to normalise)")
+    scenario.add_argument("--quick", action="store_true")
+    scenario.set_defaults(handler=_scenario)
+
+    table2 = commands.add_parser("table2", help="run Table 2 models and write table2.md / table2.csv beside the paper")
+    table2.add_argument("--out", required=True, help="directory for table2.md, table2.csv, figure7.png")
+    table2.add_argument("--models", default=None, help="comma-separated, e.g. 1,2,3 or model8b (default: all 16)")
+    table2.add_argument("--quick", action="store_true", help="the reduced version of every model")
+    table2.add_argument("--workers", type=int, default=None, help="parallel processes (default: the number of cores)")
+    table2.add_argument("--runs-dir", default=None, help="where each model's run goes (default: OUT/runs)")
+    table2.add_argument("--cache", default=None, help="REDF packing cache (default: RUNS_DIR/packings)")
+    table2.add_argument("--overwrite", action="store_true")
+    table2.set_defaults(handler=_table2)
 
     demo = commands.add_parser("demo", help="run a small avalanche to rest and draw it")
     demo.add_argument("--out", default="demo", help="output directory (default: ./demo)")
@@ -92,7 +166,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (FileExistsError, ValueError) as error:
+    except KeyboardInterrupt:
+        return 130
+    except (FileExistsError, FileNotFoundError, ValueError, KeyError) as error:
         print(f"pydem-edu {args.command}: error: {error}", file=sys.stderr)
         return 2
 

@@ -120,7 +120,8 @@ class Simulation:
     skin : Verlet skin [m], default 0.4 x the mean disc radius.
     track_energy : keep the energy ledger (``sim.energy``), default True (about 15 % slower).
     max_overlap_fraction : stop with SimulationError when an overlap exceeds this fraction of
-        the smaller radius, in (0, 1], default 0.5.
+        the smaller radius, in (0, 2], default 0.5 (above 1 only makes sense against one-sided
+        walls, whose discs cannot pass through).
     initial_overlap_tolerance : refuse bodies that start overlapping by more than this
         fraction of the smaller radius, in [0, 1), default 0.01.
     max_self_weight_overlap : pre-flight limit on m g / K_n as a fraction of the radius, default
@@ -169,7 +170,7 @@ class Simulation:
             raise TypeError(f"damping must be a Damping (NoDamping(), CundallLocalDamping(chi)), got {self.damping!r}")
         self.gravity = require_vector("gravity", gravity)
         self.track_energy = bool(track_energy)
-        self.max_overlap_fraction = require_in_range("max_overlap_fraction", max_overlap_fraction, 0.0, 1.0, low_inclusive=False)
+        self.max_overlap_fraction = require_in_range("max_overlap_fraction", max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
         initial_overlap_tolerance = require_in_range(
             "initial_overlap_tolerance", initial_overlap_tolerance, 0.0, 1.0, high_inclusive=False
         )
@@ -197,13 +198,7 @@ class Simulation:
         self._damping_moment = np.zeros(len(self.bodies))
         self._potential = 0.0
 
-        self.preflight_report = timestep.analyse(
-            self.bodies.mass, self.bodies.inertia, self.bodies.reach, self.bodies.fixed,
-            self.discs.body, self.discs.radius, self.discs.kn, self.discs.ks,
-            self._wall_arrays.kn, self._wall_arrays.ks,
-            self.particle_model.stiffness_factor(), self.wall_model.stiffness_factor(),
-            float(np.hypot(*self.gravity)), len(self.bonds) > 0,
-        )
+        self.preflight_report = self._analyse_timestep()
         self.dt = dt_safety * self.preflight_report.stability_limit if dt is None else require_positive("dt", dt, "s")
         if not math.isfinite(self.dt):
             raise PreflightError("no mobile body: nothing to integrate (every body is fixed)")
@@ -320,18 +315,73 @@ class Simulation:
     def remove_walls(self, indices: Sequence[int]) -> None:
         """Delete walls (e.g. the box around a settled mass); their contacts vanish."""
         drop = {int(i) for i in indices}
+        for i in drop:
+            if not 0 <= i < len(self.walls):
+                raise IndexError(f"wall index {i} out of range: the simulation has {len(self.walls)} walls")
         # the energy still stored in the deleted walls' contacts is lost with them
         self.energy.dissipated_normal += self._wall_contacts.stored[0]
         self.energy.dissipated_friction += self._wall_contacts.stored[1]
-        self.walls = [w for k, w in enumerate(self.walls) if k not in drop]
+        kept = [k for k in range(len(self.walls)) if k not in drop]
+        tan_friction = self._wall_arrays.tan_friction[kept]  # keeps a set_friction override
+        self.walls = [self.walls[k] for k in kept]
         self._wall_arrays = WallArrays.from_walls(self.walls)
+        self._wall_arrays.tan_friction = tan_friction
         self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
+        self._rebuild(self._disc_positions())
+
+    def scale_bodies(self, factor: float) -> None:
+        """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion).
+
+        Disc radii and offsets are multiplied by ``factor``, masses by factor^2 and moments of
+        inertia by factor^4 (same density, unit thickness); positions, angles and velocities are
+        kept, so contacts overlap more (factor > 1) and push the bodies apart on the next steps.
+        Bond rest overlaps and widths scale with the discs.  The time step is kept; it is
+        checked again against the new stability limit (a larger body only raises the limit).
+        """
+        factor = require_positive("factor", factor)
+        b, d = self.bodies, self.discs
+        d.radius *= factor
+        d.offset *= factor
+        b.mass *= factor**2
+        b.inertia *= factor**4
+        b.inverse_mass = np.where(b.fixed, 0.0, 1.0 / b.mass)
+        b.inverse_inertia = np.where(b.fixed, 0.0, 1.0 / b.inertia)
+        b.reach *= factor
+        self.bonds.rest_overlap *= factor
+        self.bonds.radius *= factor
+        report = self._analyse_timestep()
+        report.dt = self.dt
+        timestep.check(report, self.dt, self.max_self_weight_overlap)
+        self.preflight_report = report
+        self._rebuild(self._disc_positions())
+
+    def set_friction(self, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
+        """Override the friction angles [deg] of every disc (phi_m) and/or every wall (delta).
+
+        REDF lowers the friction while it packs; a run can also switch friction between its
+        stages.  Angles in [0, 90).  The materials of the bodies and walls are left untouched.
+        """
+        if particle_deg is not None:
+            angle = require_in_range("particle_deg", particle_deg, 0.0, 90.0, high_inclusive=False)
+            self.discs.tan_friction[:] = math.tan(math.radians(angle))
+        if wall_deg is not None:
+            angle = require_in_range("wall_deg", wall_deg, 0.0, 90.0, high_inclusive=False)
+            self._wall_arrays.tan_friction[:] = math.tan(math.radians(angle))
         self._rebuild(self._disc_positions())
 
     def __repr__(self) -> str:
         return (
             f"Simulation({len(self.bodies)} bodies, {len(self.discs)} discs, {len(self.bonds)} bonds, "
             f"{len(self.walls)} walls, dt={self.dt:.3g} s, t={self.time:.4g} s)"
+        )
+
+    def _analyse_timestep(self) -> timestep.TimeStepReport:
+        return timestep.analyse(
+            self.bodies.mass, self.bodies.inertia, self.bodies.reach, self.bodies.fixed,
+            self.discs.body, self.discs.radius, self.discs.kn, self.discs.ks,
+            self._wall_arrays.kn, self._wall_arrays.ks,
+            self.particle_model.stiffness_factor(), self.wall_model.stiffness_factor(),
+            float(np.hypot(*self.gravity)), len(self.bonds) > 0,
         )
 
     # ------------------------------------------------------------------ geometry

@@ -86,6 +86,17 @@ class BondArrays:
             setattr(self, name, getattr(self, name)[mask])
 
 
+def _law_index(laws: list[Bond | None], law: Bond | None) -> int:
+    """Row of ``law`` in ``laws`` (appended if new).  Equal laws (same class and parameters) share a
+    row, so that a thousand clusters made with ``Bond()`` each cost one vectorized pass, not a thousand."""
+    for k, known in enumerate(laws):
+        if known is law or (known is not None and law is not None and type(known) is type(law)
+                            and known.get_params() == law.get_params()):
+            return k
+    laws.append(law)
+    return len(laws) - 1
+
+
 def assemble(bodies: list[Body]) -> tuple[BodyArrays, DiscArrays, BondArrays, list[Bond | None]]:
     """Build the arrays from user bodies.  Bond laws: one entry per distinct law (None: the model's)."""
     rows: dict[str, list] = {k: [] for k in ("position", "velocity", "angle", "angular_velocity", "mass",
@@ -121,9 +132,7 @@ def assemble(bodies: list[Body]) -> tuple[BodyArrays, DiscArrays, BondArrays, li
         for p, part in enumerate(parts):
             for i, j in part.bonds:
                 assert i == p
-                if law not in bond_laws:
-                    bond_laws.append(law)
-                bond_rows.append((first_disc_of_part[i], first_disc_of_part[j], bond_laws.index(law)))
+                bond_rows.append((first_disc_of_part[i], first_disc_of_part[j], _law_index(bond_laws, law)))
 
     mass = np.array(rows["mass"], dtype=float)
     inertia = np.array(rows["inertia"], dtype=float)

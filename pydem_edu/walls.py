@@ -21,17 +21,38 @@ from pydem_edu.validation import require_in_range, require_positive, require_vec
 
 
 class Wall(ABC):
-    """Base of :class:`Segment` and :class:`Arc`: a material (k_ns, k_ss, delta) and end caps."""
+    """Base of :class:`Segment` and :class:`Arc`: a material (k_ns, k_ss, delta), end caps and a side.
 
-    def __init__(self, material: Material, end_caps: tuple[bool, bool] = (True, True)) -> None:
+    ``side`` says where the free space is.  "both" (default): a thin wall, touched from either
+    side.  A one-sided wall is the surface of a solid half-space (a bed): a Segment's "left" or
+    "right" of the direction start -> end, an Arc's "inside" or "outside" of its circle.  There the
+    contact normal always points into the free side and the overlap is r minus the *signed*
+    distance, so a disc that hits the bed so hard that its centre passes the surface is still
+    pushed back out, never through to the other side.
+    """
+
+    SIDES: tuple[str, ...] = ("both",)
+
+    def __init__(self, material: Material, end_caps: tuple[bool, bool] = (True, True), side: str = "both") -> None:
         if not isinstance(material, Material):
             raise TypeError(f"material must be a pydem_edu.Material, got {material!r}")
+        if side not in self.SIDES:
+            raise ValueError(f"{type(self).__name__} side = {side!r}; allowed: {', '.join(self.SIDES)}")
         self.material = material
         self.end_caps = (bool(end_caps[0]), bool(end_caps[1]))
+        self.side = side
+
+    @property
+    def side_sign(self) -> float:
+        """0 for "both"; +1 for "left" / "inside", -1 for "right" / "outside"."""
+        return {"both": 0.0, "left": 1.0, "inside": 1.0, "right": -1.0, "outside": -1.0}[self.side]
 
 
 class Segment(Wall):
-    """A straight wall from ``start`` to ``end`` [m], usable from both sides."""
+    """A straight wall from ``start`` to ``end`` [m]; ``side`` "both" (default), "left" or "right"
+    (the free side, seen walking from start to end)."""
+
+    SIDES = ("both", "left", "right")
 
     def __init__(
         self,
@@ -39,8 +60,9 @@ class Segment(Wall):
         end: tuple[float, float],
         material: Material,
         end_caps: tuple[bool, bool] = (True, True),
+        side: str = "both",
     ) -> None:
-        super().__init__(material, end_caps)
+        super().__init__(material, end_caps, side)
         self.start = require_vector("start", start)
         self.end = require_vector("end", end)
         if np.allclose(self.start, self.end):
@@ -59,8 +81,11 @@ class Arc(Wall):
     """A circular arc of ``radius`` [m] about ``center``, counter-clockwise from ``start_deg`` to ``end_deg``.
 
     Angles in degrees from the +x axis; the span must be in (0, 360].  Both the concave side
-    (disc inside the circle, e.g. the transition at the foot of a slope) and the convex side work.
+    (disc inside the circle, e.g. the transition at the foot of a slope) and the convex side work;
+    ``side`` = "inside" or "outside" makes it the surface of a solid on the other side.
     """
+
+    SIDES = ("both", "inside", "outside")
 
     def __init__(
         self,
@@ -70,8 +95,9 @@ class Arc(Wall):
         end_deg: float,
         material: Material,
         end_caps: tuple[bool, bool] = (True, True),
+        side: str = "both",
     ) -> None:
-        super().__init__(material, end_caps)
+        super().__init__(material, end_caps, side)
         self.center = require_vector("center", center)
         self.radius = require_positive("radius", radius, "m")
         self.start_deg = float(start_deg)
@@ -94,6 +120,7 @@ def slope_arc_flat(
     material: Material,
     foot_x: float = 0.0,
     back_length: float = 0.0,
+    solid_bed: bool = True,
 ) -> list[Wall]:
     """Inclined plane -> tangent circular arc -> horizontal plane (the paper's Figure 2 profile).
 
@@ -102,7 +129,10 @@ def slope_arc_flat(
     rises to the upper left at ``slope_deg`` until y = ``top_height`` [m]; the horizontal plane
     runs ``flat_length`` [m] to the right.  ``back_length`` > 0 adds a short horizontal ledge
     behind the top.  The arc spans Rc(1 - cos a) of height and Rc sin a of horizontal distance.
+    ``solid_bed`` (default True): the walls are one-sided, the surface of a solid ground below
+    (see :class:`Wall`), so that no impact can push a disc through the bed.
     """
+    line_side, arc_side = ("left", "inside") if solid_bed else ("both", "both")
     alpha = math.radians(
         require_in_range("slope_deg", slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg"))
     arc_radius = require_positive("arc_radius", arc_radius, "m")
@@ -115,11 +145,12 @@ def slope_arc_flat(
     top = np.array([tangent[0] - (top_height - tangent[1]) / math.tan(alpha), top_height])
     walls: list[Wall] = []
     if back_length > 0.0:
-        walls.append(Segment(top - (back_length, 0.0), top, material, end_caps=(True, False)))
+        walls.append(Segment(top - (back_length, 0.0), top, material, end_caps=(True, False), side=line_side))
     walls += [
-        Segment(top, tangent, material, end_caps=(back_length <= 0.0, False)),
-        Arc((foot_x, arc_radius), arc_radius, 270.0 - math.degrees(alpha), 270.0, material, end_caps=(False, False)),
-        Segment((foot_x, 0.0), (foot_x + flat_length, 0.0), material, end_caps=(False, True)),
+        Segment(top, tangent, material, end_caps=(back_length <= 0.0, False), side=line_side),
+        Arc((foot_x, arc_radius), arc_radius, 270.0 - math.degrees(alpha), 270.0, material, end_caps=(False, False),
+            side=arc_side),
+        Segment((foot_x, 0.0), (foot_x + flat_length, 0.0), material, end_caps=(False, True), side=line_side),
     ]
     return walls
 
@@ -130,7 +161,8 @@ class WallArrays:
 
     kind : 0 segment, 1 arc.  For segments p0 = start, p1 = end; for arcs p0 = centre,
     p1 = (radius, 0), angle0 = start angle [rad], span [rad].  caps (n, 2) bool.
-    kn, ks [N/m], tan_friction per wall.
+    kn, ks [N/m], tan_friction per wall; side: 0 both sides, +1 left / inside, -1 right /
+    outside free (one-sided walls, see :class:`Wall`).
     """
 
     kind: np.ndarray
@@ -142,6 +174,7 @@ class WallArrays:
     kn: np.ndarray
     ks: np.ndarray
     tan_friction: np.ndarray
+    side: np.ndarray
 
     @classmethod
     def from_walls(cls, walls: list[Wall]) -> WallArrays:
@@ -170,6 +203,7 @@ class WallArrays:
             kn=np.array([w.material.kn for w in walls], dtype=float),
             ks=np.array([w.material.ks for w in walls], dtype=float),
             tan_friction=np.array([w.material.tan_friction for w in walls], dtype=float),
+            side=np.array([w.side_sign for w in walls], dtype=float),
         )
 
     def __len__(self) -> int:
@@ -197,7 +231,23 @@ class WallArrays:
         s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
         open_end = (((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])) & open_ends
         closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
-        return _distance_and_normal(points - closest, open_end)
+        distance, normal = _distance_and_normal(points - closest, open_end)
+        side = self.side[wall]
+        candidates = np.flatnonzero(side != 0.0)
+        if candidates.size:  # one-sided: signed distance along the free side's normal
+            d = direction[candidates]
+            length = np.hypot(d[:, 0], d[:, 1])
+            free = side[candidates, None] * np.column_stack([-d[:, 1], d[:, 0]]) / length[:, None]
+            signed = np.einsum("ij,ij->i", points[candidates] - start[candidates], free)
+            t = s[candidates]
+            beyond = np.maximum(-t, t - 1.0).clip(min=0.0) * length  # distance past the nearer end [m]
+            # within the span; or just past an end but deeper below the surface than it is past
+            # the end (a disc sinking at a joint of a profile stays on the solid's surface)
+            use = (beyond == 0.0) | ((signed < 0.0) & (beyond <= -signed))
+            rows = candidates[use]
+            normal[rows] = free[use]
+            distance[rows] = signed[use]
+        return distance, normal
 
     def _arc(self, points: np.ndarray, wall: np.ndarray, open_ends: bool) -> tuple[np.ndarray, np.ndarray]:
         center, radius = self.p0[wall], self.p1[wall, 0]
@@ -214,7 +264,15 @@ class WallArrays:
         end = np.where(nearer0[:, None], end0, end1)
         closest = np.where(within[:, None], on_circle, end)
         open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1]) & open_ends
-        return _distance_and_normal(points - closest, open_end)
+        distance, normal = _distance_and_normal(points - closest, open_end)
+        side = self.side[wall]
+        one_sided = (side != 0.0) & within & (rho > 0.0)
+        if np.any(one_sided):  # inside free (+1): distance R - rho, normal towards the centre
+            rows = np.flatnonzero(one_sided)
+            outward = radial[rows] / rho[rows, None]
+            normal[rows] = -side[rows, None] * outward
+            distance[rows] = side[rows] * (radius[rows] - rho[rows])
+        return distance, normal
 
 
 def _distance_and_normal(offset: np.ndarray, open_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

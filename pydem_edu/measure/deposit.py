@@ -99,10 +99,13 @@ def deposit_metrics(
     initial_centre: np.ndarray,
     corner: np.ndarray,
     bed: list[Wall],
+    masses: np.ndarray | None = None,
 ) -> DepositMetrics:
     """All deposit measurements of Table 2 for particles at ``centres`` with outer radii ``radii``.
 
-    ``initial_centre`` is G_i, ``corner`` the upslope corner of the initial mass (x, H).
+    ``initial_centre`` is G_i, ``corner`` the upslope corner of the initial mass (x, H).  G_f is
+    the centre of mass when ``masses`` are given (then pass G_i weighted the same way), else
+    the mean of the centres.
     """
     centres = np.asarray(centres, dtype=float)
     x_rear, x_front = (rear_position(centres[:, 0], mean_diameter), front_position(centres[:, 0], mean_diameter))
@@ -113,7 +116,8 @@ def deposit_metrics(
         X_rear=x_rear,
         L=runout,
         F=math.degrees(math.atan2(float(corner[1]), runout)),
-        G=travel_angle(initial_centre, centres.mean(axis=0)),
+        G=travel_angle(initial_centre, centres.mean(axis=0) if masses is None
+                       else np.average(centres, axis=0, weights=np.asarray(masses, dtype=float))),
         sigma=spread(centres),
         Lf=x_front - x_rear,
         Tf=thickness(centres[in_deposit], np.asarray(radii)[in_deposit], bed),

@@ -1,0 +1,60 @@
+"""An animation of a run: discs coloured by speed over the walls, one frame per recorded snapshot.
+
+Written as MP4 when ffmpeg is available to matplotlib, else as an animated GIF (Pillow, which
+matplotlib already depends on).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import animation  # noqa: E402
+
+from pydem_edu.plot.snapshots import draw_discs, draw_walls  # noqa: E402
+from pydem_edu.walls import Wall  # noqa: E402
+
+
+def write_animation(path_stem: str | Path, times: Sequence[float], centres: Sequence[np.ndarray], radii: np.ndarray,
+                    speeds: Sequence[np.ndarray], walls: Sequence[Wall], title: str = "", fps: int = 8,
+                    xlim: tuple[float, float] | None = None, ylim: tuple[float, float] | None = None) -> Path:
+    """Write ``path_stem``.mp4 (ffmpeg) or ``path_stem``.gif; returns the path written."""
+    if not len(times):
+        raise ValueError("write_animation needs at least one frame")
+    figure, ax = plt.subplots(figsize=(10, 4.2))
+    draw_walls(ax, walls)
+    vmax = max(1.0, float(max(np.max(s) for s in speeds)))
+    discs = draw_discs(ax, centres[0], radii, speeds[0], vmin=0.0, vmax=vmax)
+    figure.colorbar(discs, ax=ax, label="speed [m/s]", shrink=0.8)
+    if xlim is None:
+        every = np.vstack(centres)
+        xlim = (float(every[:, 0].min()) - 20.0, float(every[:, 0].max()) + 20.0)
+    ax.set_xlim(*xlim)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    label = ax.set_title("")
+
+    def show(k: int):
+        discs.set_offsets(centres[k])
+        discs.set_array(np.asarray(speeds[k]))
+        label.set_text(f"{title}  t = {times[k]:.1f} s")
+        return discs, label
+
+    movie = animation.FuncAnimation(figure, show, frames=len(times), blit=False)
+    stem = Path(path_stem)
+    if animation.writers.is_available("ffmpeg"):
+        path = stem.with_suffix(".mp4")
+        movie.save(str(path), writer=animation.FFMpegWriter(fps=fps), dpi=100)
+    else:
+        path = stem.with_suffix(".gif")
+        movie.save(str(path), writer=animation.PillowWriter(fps=fps), dpi=80)
+    plt.close(figure)
+    return path

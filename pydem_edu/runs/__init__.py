@@ -1,0 +1,1 @@
+"""Runs: a scenario taken to its outputs (files, figures), one run or a table of them."""

@@ -1,0 +1,318 @@
+"""Run one section 3 avalanche to rest and write everything a reader of the paper would compare.
+
+``run_avalanche(scenario, out)``: pack (REDF), settle, release, run until at rest, measure, and
+write into ``out``:
+
+* ``metrics.json`` -- Table 2's quantities (L, F, G, sigma, Lf, Tf, X_front, X_rear; t_s, N_d, V_m,
+  zeta; N_c), the paper's values beside them when the scenario is a Table 2 model, the stop
+  reason, the packing report, the energy ledger and the wall times.  SI units, angles in deg.
+* ``timeseries.csv`` -- every ``sample_interval``: energies, frictional work rate (Figure 5), front
+  and rear, mean speed, number of contacts.
+* ``profile.csv`` -- the velocity profile in the 20 m window at t_s.
+* ``final_state.npz`` -- the discs (centres, radii, velocities, particle index) at the end.
+* ``vtk/`` -- one ``.vtu`` per frame and ``frames.vtu.series`` (ParaView).
+* ``avalanche.png`` (Figures 4, 6, 8), ``timeseries.png`` (Figure 5, front/rear, energy ledger),
+  ``animation.gif`` or ``.mp4``.
+
+Stopping criterion (documented in docs/concepts.md): every sample, the deposit is the particles
+between X_rear and X_front (gap rules); the run is at rest once, over the last ``rest_window``
+seconds, the mean speed of the deposit's particles has stayed below ``rest_speed`` and X_front
+and X_rear have moved less than one mean disc diameter; it is cut at ``max_duration`` seconds
+after release otherwise (``at_rest: false`` in metrics.json).
+
+Ctrl-C saves ``checkpoint.pkl`` (the whole simulation and the records so far);
+``run_avalanche(..., resume=True)`` (``pydem-edu run ... --resume``) continues from it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import platform
+import sys
+import time as wallclock
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pydem_edu.io.files import write_csv, write_json
+from pydem_edu.measure.deposit import deposit_metrics, gap_rule_extent
+from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
+from pydem_edu.progress import ProgressBar
+from pydem_edu.scenarios.avalanche import AvalancheScenario, PreparedAvalanche, pack, prepare
+
+#: the metrics compared with Table 2, in the order of the table
+TABLE2_QUANTITIES = ("L", "F", "G", "sigma", "Lf", "Tf", "t_s", "zeta", "N_d", "V_m", "N_c")
+
+
+@dataclass
+class RunRecord:
+    """What is kept while the avalanche runs (all SI; times since release)."""
+
+    release_time: float
+    mean_diameter: float
+    initial_centre: np.ndarray
+    window: SlopeWindow
+    series: dict[str, list[float]] = field(default_factory=dict)
+    frames: dict[str, list] = field(default_factory=lambda: {"time": [], "centres": [], "velocities": []})
+    flow: dict | None = None
+    window_state: dict | None = None
+    stop_reason: str = ""
+    next_frame: float = 0.0
+    wall_run: float = 0.0
+
+
+def _sample(prepared: PreparedAvalanche, record: RunRecord) -> None:
+    sim = prepared.sim
+    t = sim.time - record.release_time
+    view = particle_view(sim)
+    x_rear, x_front = _extent(view.position[:, 0], record.mean_diameter)
+    in_deposit = (view.position[:, 0] >= x_rear) & (view.position[:, 0] <= x_front)
+    speed = np.hypot(*view.velocity.T)
+    contacts = sim.contacts
+    e = sim.energy
+    row = {
+        "time_s": t, "X_front_m": x_front, "X_rear_m": x_rear,
+        "deposit_mean_speed_mps": float(speed[in_deposit].mean()), "max_speed_mps": float(speed.max()),
+        "centre_x_m": float(np.average(view.position[:, 0], weights=view.mass)),
+        "centre_y_m": float(np.average(view.position[:, 1], weights=view.mass)),
+        "contacts": len(contacts),
+        "max_overlap_fraction": float(np.max(contacts.overlap / sim.discs.radius[contacts.disc_a])) if len(contacts) else 0.0,
+        "kinetic_J": e.kinetic, "gravitational_J": e.gravitational,
+        "strain_J": e.strain_normal + e.strain_shear + e.strain_bond,
+        "dissipated_friction_J": e.dissipated_friction, "dissipated_normal_J": e.dissipated_normal,
+        "dissipated_damping_J": e.dissipated_damping, "residual_J": e.residual,
+    }
+    series = record.series
+    previous = series.get("dissipated_friction_J", [])
+    rate = ((row["dissipated_friction_J"] - previous[-1]) / (t - series["time_s"][-1])) if previous else 0.0
+    row["friction_power_W"] = rate
+    for key, value in row.items():
+        series.setdefault(key, []).append(float(value))
+
+
+def _extent(x: np.ndarray, mean_diameter: float) -> tuple[float, float]:
+    return gap_rule_extent(x, 7.5 * mean_diameter)[0], gap_rule_extent(x, 40.0 * mean_diameter)[1]
+
+
+def _frame(prepared: PreparedAvalanche, record: RunRecord) -> None:
+    sim = prepared.sim
+    record.frames["time"].append(sim.time - record.release_time)
+    record.frames["centres"].append(sim.disc_positions.astype(np.float32))
+    velocity = sim.bodies.velocity[sim.discs.body]  # disc centre velocity: v + omega x arm
+    arm = sim.disc_positions - sim.bodies.position[sim.discs.body]
+    omega = sim.bodies.angular_velocity[sim.discs.body]
+    velocity = velocity + omega[:, None] * np.column_stack([-arm[:, 1], arm[:, 0]])
+    record.frames["velocities"].append(velocity.astype(np.float32))
+
+
+def _flow_snapshot(prepared: PreparedAvalanche, record: RunRecord) -> None:
+    sim = prepared.sim
+    view = particle_view(sim)
+    contacts = sim.contacts
+    stats = flow_statistics(view, record.window, contacts.disc_a, contacts.disc_b, sim.time - record.release_time)
+    record.flow = stats.as_dict()
+    profile = velocity_profile(view, record.window, bin_width=max(0.5, record.mean_diameter))
+    inside = record.window.contains(view.position)
+    record.window_state = {"position": view.position[inside], "velocity": view.velocity[inside],
+                           "radius": view.radius[inside], "profile": profile}
+
+
+def at_rest(record: RunRecord, scenario: AvalancheScenario) -> bool:
+    """The stopping criterion of the module docstring, on the samples recorded so far."""
+    series = record.series
+    times = np.asarray(series["time_s"])
+    if times[-1] < max(scenario.rest_window, 1.0) + 1.0:  # not in the first seconds after release
+        return False
+    recent = times >= times[-1] - scenario.rest_window
+    if np.count_nonzero(recent) < 3:
+        return False
+    speed = np.asarray(series["deposit_mean_speed_mps"])[recent]
+    front = np.asarray(series["X_front_m"])[recent]
+    rear = np.asarray(series["X_rear_m"])[recent]
+    return bool(np.all(speed < scenario.rest_speed) and np.ptp(front) < record.mean_diameter
+                and np.ptp(rear) < record.mean_diameter)
+
+
+def _log(message: str) -> None:
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()
+
+
+def run_avalanche(
+    scenario: AvalancheScenario,
+    out: str | Path,
+    *,
+    cache_dir: str | Path | None = None,
+    progress: bool = True,
+    vtk: bool = True,
+    animation: bool = True,
+    figures: bool = True,
+    resume: bool = False,
+) -> dict:
+    """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics."""
+    out = Path(out)
+    checkpoint = out / "checkpoint.pkl"
+    started = wallclock.perf_counter()
+    if resume:
+        if not checkpoint.exists():
+            raise FileNotFoundError(f"no checkpoint to resume from: {checkpoint} does not exist")
+        with checkpoint.open("rb") as handle:
+            saved = pickle.load(handle)
+        prepared, record, wall_prepare = saved["prepared"], saved["record"], saved["wall_prepare"]
+        if asdict(prepared.scenario) != asdict(scenario):
+            raise ValueError(f"{checkpoint} belongs to another scenario ({prepared.scenario.name}); "
+                             "run without --resume, or with the same scenario")
+        _log(f"resuming {scenario.name} at t = {prepared.sim.time - record.release_time:.2f} s after release")
+    else:
+        log = _log if progress else None
+        t0 = wallclock.perf_counter()
+        packing = pack(scenario, cache_dir=cache_dir, progress=None)
+        if log:
+            log(f"{scenario.name}: REDF packing of {len(packing)} type-{scenario.particle_type} particles, porosity "
+                f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
+        prepared = prepare(scenario, packing, progress=False)
+        sim = prepared.sim
+        if log:
+            log(f"{scenario.name}: {sim}; settled in {prepared.settle_time:.2f} s (rms speed "
+                f"{prepared.settle_speed:.3g} m/s); releasing")
+        view = particle_view(sim)
+        geometry = scenario.geometry
+        _, down, _ = geometry._slope_frame()
+        window = SlopeWindow.on_slope(scenario.slope_deg, geometry.corner, scenario.window_height_fraction
+                                      * scenario.corner_height, scenario.window_width,
+                                      depth=2.0 * scenario.box_thickness)
+        record = RunRecord(release_time=sim.time, mean_diameter=2.0 * float(np.mean(sim.discs.radius)),
+                           initial_centre=np.average(view.position, axis=0, weights=view.mass), window=window)
+        sim.remove_walls(prepared.box_walls)
+        wall_prepare = wallclock.perf_counter() - t0
+        _sample(prepared, record)
+        _frame(prepared, record)
+        record.next_frame = scenario.frame_interval
+
+    sim = prepared.sim
+    sample_steps = max(1, round(scenario.sample_interval / sim.dt))
+    total_steps = round(scenario.max_duration / sim.dt)
+    bar = ProgressBar(sim, total_steps) if progress else None
+    run_start = wallclock.perf_counter()
+    try:
+        while True:
+            sim.run(steps=sample_steps)
+            t = sim.time - record.release_time
+            _sample(prepared, record)
+            if record.flow is None and t >= scenario.flow_time:
+                _flow_snapshot(prepared, record)
+            if t >= record.next_frame - 0.5 * sim.dt:
+                _frame(prepared, record)
+                record.next_frame += scenario.frame_interval
+            if bar is not None:
+                bar.update(round(t / sim.dt), record.wall_run + wallclock.perf_counter() - run_start)
+            if at_rest(record, scenario):
+                record.stop_reason = "at rest"
+                break
+            if t >= scenario.max_duration:
+                record.stop_reason = f"max_duration = {scenario.max_duration:g} s reached before rest"
+                break
+    except KeyboardInterrupt:
+        record.wall_run += wallclock.perf_counter() - run_start
+        with open(f"{checkpoint}.tmp", "wb") as handle:
+            pickle.dump({"prepared": prepared, "record": record, "wall_prepare": wall_prepare}, handle)
+        os.replace(f"{checkpoint}.tmp", checkpoint)
+        _log(f"\ninterrupted at t = {sim.time - record.release_time:.2f} s after release; state saved in {checkpoint}.\n"
+             f"resume with: pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
+        raise
+    record.wall_run += wallclock.perf_counter() - run_start
+    if bar is not None:
+        bar.finish(round((sim.time - record.release_time) / sim.dt), record.wall_run)
+    if record.flow is None:  # the run ended before t_s
+        _flow_snapshot(prepared, record)
+    if record.frames["time"][-1] < sim.time - record.release_time - 1e-9:
+        _frame(prepared, record)
+
+    metrics = _metrics(prepared, record, wall_prepare)
+    metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
+    _write_outputs(prepared, record, metrics, out, vtk=vtk, animation=animation, figures=figures)
+    if checkpoint.exists():
+        checkpoint.unlink()
+    return metrics
+
+
+def _metrics(prepared: PreparedAvalanche, record: RunRecord, wall_prepare: float) -> dict:
+    sim, scenario = prepared.sim, prepared.scenario
+    view = particle_view(sim)
+    deposit = deposit_metrics(view.position, view.radius, record.mean_diameter, record.initial_centre,
+                              prepared.corner, scenario.geometry.profile(scenario.bed), masses=view.mass)
+    ours = {**deposit.as_dict(), **(record.flow or {}), "N_c": len(view)}
+    paper = scenario.paper_results()
+    if paper is not None:
+        paper = {**paper, "N_c": {"A": 2762, "B": 1361, "C": 1735}[scenario.particle_type]}
+    ledger = sim.energy.as_dict()
+    dissipated = max(sim.energy.dissipated, 1e-300)
+    return {
+        "scenario": asdict(scenario),
+        "ours": {k: ours.get(k) for k in TABLE2_QUANTITIES} | {"X_front": deposit.X_front, "X_rear": deposit.X_rear},
+        "paper": paper,
+        "difference": ({k: (ours[k] - paper[k]) for k in TABLE2_QUANTITIES if k in paper and ours.get(k) is not None}
+                       if paper else None),
+        "at_rest": record.stop_reason == "at rest",
+        "stop_reason": record.stop_reason,
+        "simulated_time_after_release_s": sim.time - record.release_time,
+        "max_overlap_fraction_seen": max(record.series["max_overlap_fraction"]),
+        "settle_time_s": prepared.settle_time,
+        "dt_s": sim.dt,
+        "steps": sim.step_count,
+        "bodies": len(sim.bodies), "discs": len(sim.discs), "bonds": len(sim.bonds),
+        "packing": prepared.packing.summary(),
+        "window": {"center_m": record.window.center, "width_m": record.window.width,
+                   "height_fraction": scenario.window_height_fraction},
+        "energy_J": ledger,
+        "balance_residual_over_dissipated": sim.energy.residual / dissipated,
+        "wall_time_s": {"prepare": wall_prepare, "run": record.wall_run},
+        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+                    "cpu_count": os.cpu_count(), "python": platform.python_version()},
+        "definitions": "see pydem_edu/measure/deposit.py and pydem_edu/measure/flow.py; stopping criterion: "
+                       "pydem_edu/runs/avalanche.py",
+    }
+
+
+def _write_outputs(prepared: PreparedAvalanche, record: RunRecord, metrics: dict, out: Path, *, vtk: bool,
+                   animation: bool, figures: bool) -> None:
+    sim, scenario = prepared.sim, prepared.scenario
+    write_csv(out / "timeseries.csv", record.series)
+    profile = record.window_state["profile"] if record.window_state else None
+    if profile is not None:
+        write_csv(out / "profile.csv", {"height_above_bed_m": profile["height"],
+                                        "mean_downslope_velocity_mps": profile["velocity"], "particles": profile["count"]})
+    particle = sim.bodies.group[sim.discs.body]
+    tmp = out / ".final_state.tmp.npz"
+    np.savez_compressed(tmp, centres=sim.disc_positions, radii=sim.discs.radius, particle=particle,
+                        velocities=record.frames["velocities"][-1], time_after_release=sim.time - record.release_time)
+    os.replace(tmp, out / "final_state.npz")
+    if vtk:
+        from pydem_edu.io.vtk import write_vtk_series
+
+        write_vtk_series(out / "vtk", record.frames["time"], record.frames["centres"], sim.discs.radius,
+                         record.frames["velocities"], particle)
+    if figures or animation:
+        from pydem_edu.plot.section3 import avalanche_snapshots, timeseries_figure
+
+        title = (f"{scenario.name}: type {scenario.particle_type}, phi_m = {scenario.phi_m:g}, delta = {scenario.delta:g} deg, "
+                 f"CRd = {scenario.CRd:g}, CRs = {scenario.CRs:g}")
+        if figures:
+            figure = avalanche_snapshots(record.frames, sim.discs.radius, sim.walls, record.window, record.window_state,
+                                         record.flow, title=title, paper=metrics["paper"], ours=metrics["ours"])
+            figure.savefig(out / "avalanche.png", dpi=110)
+            figure = timeseries_figure(record.series, title=title)
+            figure.savefig(out / "timeseries.png", dpi=110)
+        if animation:
+            from pydem_edu.plot.animation import write_animation
+
+            speeds = [np.hypot(*v.T) for v in record.frames["velocities"]]
+            write_animation(out / "animation", record.frames["time"], record.frames["centres"], sim.discs.radius,
+                            speeds, sim.walls, title=scenario.name,
+                            xlim=(float(prepared.corner[0]) - 30.0, max(float(np.max(record.series["X_front_m"])) + 60.0, 50.0)),
+                            ylim=(-20.0, float(prepared.corner[1]) + 40.0))
+    write_json(out / "metrics.json", metrics)
+

@@ -1,0 +1,328 @@
+"""The section 3 avalanche as a value: ``AvalancheScenario`` (a Table 2 preset or a TOML file) and
+the functions that turn it into a packed, settled simulation ready to release.
+
+Procedure (paper section 3, NOTES sections 1-2):
+
+1. Fill the trapezoidal box (Figure 2) with particles of type A, B or C by REDF
+   (:func:`pydem_edu.packing.redf_pack`) at the asked porosity and dispersity.
+2. Build the simulation: the profile (45 deg plane, arc, horizontal plane) and the box walls,
+   particle contacts ``normal_law(CRd) + Coulomb`` with phi_m, bed contacts
+   ``normal_law(CRs) + Coulomb`` with delta, gravity, no damping.
+3. Settle under gravity inside the box (with Cundall damping ``settle_damping``, a preparation
+   step only) until the mean particle speed is below ``settle_speed`` or ``max_settle_time``.
+4. Delete the box walls (release), switch damping to ``damping_chi`` (0: none, the paper's
+   choice) and run; the run ends at rest (:mod:`pydem_edu.runs.avalanche`).
+
+Every field is a keyword of the dataclass, validated at construction; ``to_toml`` writes a file
+a user can copy and edit, ``from_toml`` reads it back (unknown keys are refused with the valid
+ones listed).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from contact_laws.bond import Bond
+from contact_laws.coulomb import Coulomb
+from contact_laws.model import ContactModel
+from contact_laws.registry import make as make_law
+from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.damping import CundallLocalDamping, NoDamping
+from pydem_edu.materials import Material
+from pydem_edu.packing.redf import Packing, redf_pack
+from pydem_edu.scenarios.banton2009 import TABLE2, Section3Geometry, preset
+from pydem_edu.simulation import Simulation
+from pydem_edu.validation import require_in_range, require_positive
+
+#: the paper's particle types (section 3.2, Figure 3) at nominal size [m]
+PARTICLE_TYPES = {
+    "A": ParticleShape.disc(0.3),
+    "B": ParticleShape.clump_pair(0.3, 0.36),
+    "C": ParticleShape.cluster_pair(0.3, 0.225),
+}
+
+#: the quick version: particles 3 times the paper's size (9 times fewer) in the same geometry, and
+#: a porosity of 24 %: a box only about six particles thick cannot be packed to 18 % at a low
+#: pressure (the walls' loosening of the packing spans a large part of it)
+QUICK = {"particle_scale": 3.0, "porosity": 0.24}
+
+#: normal laws a scenario may name (each takes the coefficient of rebound or restitution)
+NORMAL_LAWS = ("hysteretic_cr", "walton_braun", "linear_dashpot")
+
+
+@dataclass(frozen=True)
+class AvalancheScenario:
+    """One section 3 avalanche.  Lengths m, angles deg, times s, speeds m/s, stiffness N/m, density kg/m^3.
+
+    Parameters (Table 2): ``particle_type`` "A" | "B" | "C"; ``phi_m`` interparticle and
+    ``delta`` substratum friction angles; ``CRd``, ``CRs`` coefficients of rebound between
+    particles and with the substratum (eq 9); ``normal_law`` one of NORMAL_LAWS
+    (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2).
+    Materials (Table 1, NOTES section 1): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
+    ``ks_bed`` (substratum).  Packing: ``porosity``, ``dispersity``, ``particle_scale`` (every
+    particle size times this; the quick version uses 3: nine times fewer, coarser particles in
+    the same geometry), ``seed``.  Geometry: see :class:`Section3Geometry`.  Procedure:
+    ``settle_damping``, ``settle_speed``, ``max_settle_time``; ``damping_chi`` Cundall damping
+    after release (0 = none).  Stopping: at rest when, over ``rest_window`` s, the mean speed of
+    the deposit's particles stays below ``rest_speed`` and its front and rear move less than
+    one mean particle diameter; ``max_duration`` s after release at most.  Measurements:
+    ``flow_time`` t_s, ``window_width``, ``window_height_fraction`` (of H); ``sample_interval``
+    (time series) and ``frame_interval`` (snapshots, VTK, animation) in s.
+    ``max_overlap_fraction``: the run stops with an error past this overlap / smaller radius;
+    1.5 by default because the paper's stiffness (1.5e8 N/m) lets a particle that hits the bed at
+    v_n = 80 m/s (CR = 1 lets some reach almost free-fall speed) sink v_n sqrt(rho pi / K_n) ~ 1
+    radius into it, whatever its size; the bed is one-sided (solid ground), so no disc passes
+    through.  The largest overlap seen is recorded in metrics.json.
+    """
+
+    name: str = "model3"
+    particle_type: str = "C"
+    phi_m: float = 25.0
+    delta: float = 25.0
+    CRd: float = 1.0
+    CRs: float = 1.0
+    normal_law: str = "hysteretic_cr"
+    density: float = 3283.0
+    kn: float = 1.5e8
+    ks: float = 1.5e8
+    kn_bed: float = 1.5e8
+    ks_bed: float = 1.5e8
+    porosity: float = 0.18
+    dispersity: float = 0.3
+    particle_scale: float = 1.0
+    seed: int = 0
+    slope_deg: float = 45.0
+    arc_radius: float = 45.0
+    corner_height: float = 364.6
+    box_length: float = 86.7
+    box_thickness: float = 17.3
+    box_angle_deg: float = 30.0
+    flat_length: float = 2000.0
+    settle_damping: float = 0.7
+    settle_speed: float = 0.02
+    max_settle_time: float = 6.0
+    damping_chi: float = 0.0
+    rest_speed: float = 0.05
+    rest_window: float = 2.0
+    max_duration: float = 150.0
+    flow_time: float = 15.0
+    window_width: float = 20.0
+    window_height_fraction: float = 1.0 / 3.0
+    sample_interval: float = 0.1
+    frame_interval: float = 1.0
+    max_overlap_fraction: float = 1.5
+
+    def __post_init__(self) -> None:
+        if self.particle_type not in PARTICLE_TYPES:
+            raise ValueError(f"particle_type = {self.particle_type!r}; allowed: {', '.join(PARTICLE_TYPES)}")
+        if self.normal_law not in NORMAL_LAWS:
+            close = difflib.get_close_matches(self.normal_law, NORMAL_LAWS, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"normal_law = {self.normal_law!r}{hint}; allowed: {', '.join(NORMAL_LAWS)}")
+        for name in ("phi_m", "delta"):
+            require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
+        for name in ("CRd", "CRs"):
+            require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
+        for name in ("density", "kn", "ks", "kn_bed", "ks_bed", "particle_scale", "arc_radius", "corner_height",
+                     "box_length", "box_thickness", "flat_length", "settle_speed", "max_settle_time", "rest_speed",
+                     "rest_window", "max_duration", "flow_time", "window_width", "sample_interval", "frame_interval"):
+            require_positive(name, getattr(self, name))
+        require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
+        require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
+        require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
+        require_in_range("box_angle_deg", self.box_angle_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False,
+                         unit="deg")
+        require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
+        require_in_range("damping_chi", self.damping_chi, 0.0, 1.0, high_inclusive=False)
+        require_in_range("window_height_fraction", self.window_height_fraction, 0.0, 1.0, low_inclusive=False,
+                         high_inclusive=False)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise ValueError(f"seed = {self.seed!r} must be an integer")
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> AvalancheScenario:
+        """The Table 2 model ``name`` ("model1" ... "model15", "model8b"); ``quick``: the QUICK changes."""
+        row = preset(name)
+        values: dict[str, object] = {"name": row.name, "particle_type": row.particle_type, "phi_m": row.phi_m,
+                                     "delta": row.delta, "CRd": row.CRd, "CRs": row.CRs}
+        if quick:
+            values.update(QUICK)
+        values.update(changes)
+        return cls(**values)  # type: ignore[arg-type]
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> AvalancheScenario:
+        """Read a scenario file: a ``[scenario]`` table; ``preset = "modelN"`` starts from a preset."""
+        path = Path(path)
+        with path.open("rb") as handle:
+            data = tomllib.load(handle)
+        table = data.get("scenario")
+        if not isinstance(table, dict):
+            raise ValueError(f"{path}: a scenario file needs a [scenario] table (see `pydem-edu scenario model3`)")
+        table = dict(table)
+        base = table.pop("preset", None)
+        quick = bool(table.pop("quick", False))
+        valid = {f.name for f in fields(cls)}
+        for key in table:
+            if key not in valid:
+                close = difflib.get_close_matches(key, valid, n=1)
+                hint = f" Did you mean {close[0]!r}?" if close else ""
+                raise KeyError(f"{path}: unknown scenario key {key!r}.{hint} Valid keys: {', '.join(sorted(valid))}")
+        for f in fields(cls):
+            if f.name in table:
+                table[f.name] = _coerce(f.name, table[f.name], type(getattr(cls(), f.name)), path)
+        if base is not None:
+            return cls.from_preset(str(base), quick=quick, **table)
+        if quick:
+            table = {**QUICK, **table}
+        return cls(**table)
+
+    def to_toml(self) -> str:
+        """The scenario as a TOML file (every key, with its unit in a comment)."""
+        lines = ["# pydem-edu avalanche scenario (Banton et al. 2009, section 3); edit and run with",
+                 "#   pydem-edu run THIS_FILE.toml --out DIR", "[scenario]"]
+        for key, value in asdict(self).items():
+            if isinstance(value, str):
+                text = json.dumps(value)
+            elif isinstance(value, bool):
+                text = "true" if value else "false"
+            elif isinstance(value, float):
+                text = repr(value)
+            else:
+                text = str(value)
+            unit = _UNITS.get(key, "")
+            lines.append(f"{key} = {text}" + (f"  # {unit}" if unit else ""))
+        return "\n".join(lines) + "\n"
+
+    def replace(self, **changes: object) -> AvalancheScenario:
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+    # ------------------------------------------------------------------ derived parts
+    @property
+    def geometry(self) -> Section3Geometry:
+        return Section3Geometry(self.slope_deg, self.arc_radius, self.corner_height, self.box_length,
+                                self.box_thickness, self.box_angle_deg, flat_length=self.flat_length)
+
+    @property
+    def shape(self) -> ParticleShape:
+        base = PARTICLE_TYPES[self.particle_type]
+        return ParticleShape(base.kind, tuple((x * self.particle_scale, y * self.particle_scale, r * self.particle_scale)
+                                              for x, y, r in base.discs))
+
+    @property
+    def rock(self) -> Material:
+        return Material(density=self.density, kn=self.kn, ks=self.ks, friction_deg=self.phi_m)
+
+    @property
+    def bed(self) -> Material:
+        return Material(kn=self.kn_bed, ks=self.ks_bed, friction_deg=self.delta)
+
+    def contact_models(self) -> tuple[ContactModel, ContactModel]:
+        """(particle model with CRd, wall model with CRs): normal_law + Coulomb (+ unbreakable bonds)."""
+        def normal(cr: float):
+            return make_law(self.normal_law, e=math.sqrt(cr)) if self.normal_law == "linear_dashpot" \
+                else make_law(self.normal_law, CR=cr)
+        bond = Bond()  # R_t = R_s = infinity: a C particle never breaks (the paper's "rigid contact laws")
+        return (ContactModel(normal(self.CRd), Coulomb(), bond=bond), ContactModel(normal(self.CRs), Coulomb()))
+
+    def packing_key(self) -> str:
+        """A hash of what the packing depends on (to reuse one packing across models)."""
+        keys = ("particle_type", "density", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
+                "arc_radius", "corner_height", "box_length", "box_thickness", "box_angle_deg")
+        text = json.dumps({k: getattr(self, k) for k in keys}, sort_keys=True)
+        return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+    def paper_results(self) -> dict[str, float] | None:
+        """Table 2's results for this model, if it is one of the 16 with the paper's parameters."""
+        row = TABLE2.get(self.name)
+        if row is None or (row.particle_type, row.phi_m, row.delta, row.CRd, row.CRs) != (
+                self.particle_type, self.phi_m, self.delta, self.CRd, self.CRs):
+            return None
+        return dict(row.paper)
+
+
+_UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks": "N/m", "kn_bed": "N/m",
+          "ks_bed": "N/m", "slope_deg": "deg", "arc_radius": "m", "corner_height": "m (H)", "box_length": "m (Li)",
+          "box_thickness": "m (Ti)", "box_angle_deg": "deg (beta)", "flat_length": "m", "settle_speed": "m/s",
+          "max_settle_time": "s", "rest_speed": "m/s", "rest_window": "s", "max_duration": "s after release",
+          "flow_time": "s (t_s)", "window_width": "m", "window_height_fraction": "of H", "sample_interval": "s",
+          "frame_interval": "s", "max_overlap_fraction": "of the smaller radius", "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the bed",
+          "particle_type": "A discs, B clumps, C clusters", "normal_law": ", ".join(NORMAL_LAWS),
+          "particle_scale": "x the paper's sizes", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]"}
+
+
+def _coerce(name: str, value: object, kind: type, path: Path) -> object:
+    if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, kind) and not (kind is int and isinstance(value, bool)):
+        return value
+    raise ValueError(f"{path}: scenario key {name!r} = {value!r} must be a {kind.__name__}")
+
+
+# ---------------------------------------------------------------------- building the run
+def pack(scenario: AvalancheScenario, cache_dir: str | Path | None = None, progress=None) -> Packing:
+    """The REDF packing of the scenario's box; reused from ``cache_dir`` when it holds one for the same key."""
+    path = Path(cache_dir) / f"packing-{scenario.particle_type}-{scenario.packing_key()}.npz" if cache_dir else None
+    if path is not None and path.exists():
+        return Packing.load(path)
+    packing = redf_pack(scenario.geometry.box_polygon(), scenario.shape, scenario.rock, porosity=scenario.porosity,
+                        dispersity=scenario.dispersity, seed=scenario.seed, wall_material=scenario.bed,
+                        progress=progress)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        packing.save(path)
+    return packing
+
+
+@dataclass
+class PreparedAvalanche:
+    """A simulation settled in its box, and what the measurements need to know about it."""
+
+    sim: Simulation
+    scenario: AvalancheScenario
+    packing: Packing
+    box_walls: list[int]
+    corner: np.ndarray
+    settle_time: float
+    settle_speed: float
+
+
+def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, list[int]]:
+    """The simulation of the packed box on the slope (box walls still in place), and the box walls' indices."""
+    geometry = scenario.geometry
+    particle_model, wall_model = scenario.contact_models()
+    bodies = packing.make_bodies(scenario.rock, bond=particle_model.bond)
+    profile = geometry.profile(scenario.bed)
+    box = geometry.box_walls(scenario.bed)
+    sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
+                     damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
+                     max_overlap_fraction=scenario.max_overlap_fraction)
+    return sim, list(range(len(profile), len(profile) + len(box)))
+
+
+def mean_speed(sim: Simulation) -> float:
+    """Mass-weighted root-mean-square speed of the mobile bodies [m/s]."""
+    mass = float(np.sum(sim.bodies.mass[~sim.bodies.fixed]))
+    return math.sqrt(2.0 * sim.kinetic_energy() / mass)
+
+
+def prepare(scenario: AvalancheScenario, packing: Packing, progress: bool = False) -> PreparedAvalanche:
+    """Build and settle under gravity in the box (step 3 of the module docstring)."""
+    sim, box_walls = build(scenario, packing)
+    sim.damping = CundallLocalDamping(scenario.settle_damping)
+    check = max(1, round(0.05 / sim.dt))
+    sim.run(until=lambda s: s.time > 0.5 and mean_speed(s) < scenario.settle_speed, check_every=check,
+            max_duration=scenario.max_settle_time, progress=progress)
+    settle_speed = mean_speed(sim)
+    sim.damping = CundallLocalDamping(scenario.damping_chi) if scenario.damping_chi > 0 else NoDamping()
+    return PreparedAvalanche(sim, scenario, packing, box_walls, scenario.geometry.corner, sim.time, settle_speed)

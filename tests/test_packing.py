@@ -1,0 +1,104 @@
+"""REDF packing: the asked porosity on a small polygon, at a low pressure, every particle inside."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from matplotlib.path import Path as PolygonPath
+
+from pydem_edu import Segment, Simulation
+from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.packing import Packing, expected_count, polygon_area, redf_pack
+from tests.helpers import BED, ROCK
+
+RECTANGLE = np.array([[0.0, 0.0], [8.0, 0.0], [8.0, 5.0], [0.0, 5.0]])
+
+
+@pytest.fixture(scope="module")
+def disc_packing() -> Packing:
+    # 25 %: a box 13 diameters wide cannot be packed much denser at a low pressure (its walls
+    # loosen the packing near them); at 20 % this one ends jammed at about 1e5 Pa
+    return redf_pack(RECTANGLE, ParticleShape.disc(0.3), ROCK, porosity=0.25, seed=3, relax_steps=60)
+
+
+def test_redf_reaches_the_asked_porosity_at_low_pressure(disc_packing: Packing) -> None:
+    packing = disc_packing
+    assert len(packing) == expected_count(ParticleShape.disc(0.3), RECTANGLE, 0.25, 0.3)
+    radii = 0.3 * packing.scales
+    solid = float(np.sum(np.pi * radii**2))
+    assert abs((1.0 - solid / polygon_area(RECTANGLE)) - 0.25) < 0.01  # within 1 % porosity
+    assert packing.porosity == pytest.approx(1.0 - solid / polygon_area(RECTANGLE))
+    # sizes follow the 30 % dispersity
+    assert radii.max() / radii.min() <= 1.3 / 0.7 + 1e-9 and radii.max() / radii.min() > 1.5
+    # the pressure reached is the low limit REDF aims at, and every disc lies inside the box
+    assert packing.pressure <= 1e-4 * 0.5 * ROCK.kn
+    assert np.all(PolygonPath(RECTANGLE).contains_points(packing.positions))
+    # a simulation accepts the packing (initial overlaps below 1 % of the radius are checked)
+    walls = [Segment(RECTANGLE[k], RECTANGLE[(k + 1) % 4], BED) for k in range(4)]
+    sim = Simulation(packing.make_bodies(ROCK), walls, gravity=(0.0, 0.0))
+    sim.step()
+    contacts = sim.contacts
+    assert len(contacts) > 0  # grains touch, at a low pressure
+    assert np.max(contacts.overlap / sim.discs.radius[contacts.disc_a]) < 0.01
+
+
+def test_redf_packs_clusters_and_round_trips_through_a_file(tmp_path) -> None:
+    triangle = np.array([[0.0, 0.0], [7.0, 0.0], [3.5, 5.0]])
+    shape = ParticleShape.cluster_pair(0.3, 0.225)
+    packing = redf_pack(triangle, shape, ROCK, porosity=0.3, seed=1, relax_steps=60)
+    assert len(packing) == expected_count(shape, triangle, 0.3, 0.3)
+    bodies = packing.make_bodies(ROCK)
+    centres = np.vstack([b.disc_centers() for b in bodies])
+    assert np.all(PolygonPath(triangle).contains_points(centres))
+    path = tmp_path / "packing.npz"
+    packing.save(path)
+    again = Packing.load(path)
+    np.testing.assert_allclose(again.positions, packing.positions)
+    np.testing.assert_allclose(again.angles, packing.angles)
+    assert again.summary()["pressure_Pa"] == packing.pressure
+    # the cluster orientation recovered by the fit puts every disc back where the packing left it
+    np.testing.assert_allclose(np.vstack([b.disc_centers() for b in again.make_bodies(ROCK)]), centres, atol=1e-3)
+
+
+def test_paper_particle_counts_follow_from_the_porosity() -> None:
+    from pydem_edu.scenarios.avalanche import PARTICLE_TYPES
+    from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, Section3Geometry
+
+    box = Section3Geometry().box_polygon()
+    for kind, shape in PARTICLE_TYPES.items():
+        count = expected_count(shape, box, 0.18, 0.3)
+        assert abs(count / PAPER_PARTICLE_COUNTS[kind] - 1.0) < 0.05, (kind, count)
+
+
+def test_shape_factors_of_the_paper() -> None:
+    from pydem_edu.scenarios.avalanche import PARTICLE_TYPES
+
+    assert PARTICLE_TYPES["A"].shape_factor == pytest.approx(1.0)
+    assert PARTICLE_TYPES["B"].shape_factor == pytest.approx(1.6, abs=0.01)  # (0.36 + 0.6) / 0.6
+    assert PARTICLE_TYPES["C"].shape_factor == pytest.approx(1.75, abs=0.02)  # paper: 1.75
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"porosity": 1.2}, "porosity"), ({"dispersity": 1.0}, "dispersity"), ({"growth": 0.0}, "growth"),
+    ({"count": 0}, "count"), ({"relax_damping": 1.0}, "relax_damping"),
+])
+def test_redf_bad_input(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        redf_pack(RECTANGLE, ParticleShape.disc(0.3), ROCK, **kwargs)
+
+
+def test_scale_bodies_and_set_friction() -> None:
+    from pydem_edu import Disc
+
+    sim = Simulation([Disc(0.3, ROCK, position=(0.0, 1.0))], gravity=(0.0, 0.0))
+    mass, inertia = sim.bodies.mass[0], sim.bodies.inertia[0]
+    sim.scale_bodies(2.0)
+    assert sim.discs.radius[0] == pytest.approx(0.6)
+    assert sim.bodies.mass[0] == pytest.approx(4.0 * mass)
+    assert sim.bodies.inertia[0] == pytest.approx(16.0 * inertia)
+    sim.set_friction(particle_deg=10.0)
+    assert sim.discs.tan_friction[0] == pytest.approx(np.tan(np.radians(10.0)))
+    with pytest.raises(ValueError, match="particle_deg"):
+        sim.set_friction(particle_deg=95.0)
+    with pytest.raises(ValueError, match="factor"):
+        sim.scale_bodies(-1.0)
