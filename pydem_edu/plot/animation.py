@@ -12,12 +12,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import animation  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib import animation
 
-from pydem_edu.plot.snapshots import draw_discs, draw_walls  # noqa: E402
-from pydem_edu.walls import Wall  # noqa: E402
+from pydem_edu.plot.snapshots import draw_discs, draw_walls
+from pydem_edu.walls import Wall
 
 
 def write_animation(path_stem: str | Path, times: Sequence[float], centres: Sequence[np.ndarray], radii: np.ndarray,

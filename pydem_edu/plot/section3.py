@@ -10,12 +10,12 @@ from collections.abc import Mapping, Sequence
 import matplotlib
 
 matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from pydem_edu.measure.flow import SlopeWindow  # noqa: E402
-from pydem_edu.plot.snapshots import draw_discs, draw_walls  # noqa: E402
-from pydem_edu.walls import Wall  # noqa: E402
+from pydem_edu.measure.flow import SlopeWindow
+from pydem_edu.plot.snapshots import draw_discs, draw_walls
+from pydem_edu.walls import Wall
 
 
 def _pick_times(times: Sequence[float], count: int = 3) -> list[int]:

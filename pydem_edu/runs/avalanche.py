@@ -26,7 +26,6 @@ Ctrl-C saves ``checkpoint.pkl`` (the whole simulation and the records so far);
 
 from __future__ import annotations
 
-import math
 import os
 import pickle
 import platform
@@ -180,7 +179,6 @@ def run_avalanche(
                 f"{prepared.settle_speed:.3g} m/s); releasing")
         view = particle_view(sim)
         geometry = scenario.geometry
-        _, down, _ = geometry._slope_frame()
         window = SlopeWindow.on_slope(scenario.slope_deg, geometry.corner, scenario.window_height_fraction
                                       * scenario.corner_height, scenario.window_width,
                                       depth=2.0 * scenario.box_thickness)

@@ -256,7 +256,8 @@ _UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks"
           "box_thickness": "m (Ti)", "box_angle_deg": "deg (beta)", "flat_length": "m", "settle_speed": "m/s",
           "max_settle_time": "s", "rest_speed": "m/s", "rest_window": "s", "max_duration": "s after release",
           "flow_time": "s (t_s)", "window_width": "m", "window_height_fraction": "of H", "sample_interval": "s",
-          "frame_interval": "s", "max_overlap_fraction": "of the smaller radius", "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the bed",
+          "frame_interval": "s", "max_overlap_fraction": "of the smaller radius",
+          "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the bed",
           "particle_type": "A discs, B clumps, C clusters", "normal_law": ", ".join(NORMAL_LAWS),
           "particle_scale": "x the paper's sizes", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]"}
 
