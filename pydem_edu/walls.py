@@ -241,9 +241,11 @@ class WallArrays:
             signed = np.einsum("ij,ij->i", points[candidates] - start[candidates], free)
             t = s[candidates]
             beyond = np.maximum(-t, t - 1.0).clip(min=0.0) * length  # distance past the nearer end [m]
-            # within the span; or just past an end but deeper below the surface than it is past
-            # the end (a disc sinking at a joint of a profile stays on the solid's surface)
-            use = (beyond == 0.0) | ((signed < 0.0) & (beyond <= -signed))
+            # within the span; or just past an open end (a joint of a profile) but deeper below
+            # the surface than it is past the end: a disc sinking at a joint stays on the surface.
+            # Past a capped end (the far end of a bed) a disc falls off as past a thin wall.
+            open_end_near = np.where(t < 0.0, ~self.caps[wall[candidates], 0], ~self.caps[wall[candidates], 1])
+            use = (beyond == 0.0) | ((signed < 0.0) & (beyond <= -signed) & open_end_near)
             rows = candidates[use]
             normal[rows] = free[use]
             distance[rows] = signed[use]

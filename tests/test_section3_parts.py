@@ -112,3 +112,11 @@ def test_cli_run_refuses_unknown_presets_and_existing_directories(tmp_path, caps
     assert "checkpoint" in capsys.readouterr().err
     assert main(["scenario", "model15"]) == 0
     assert 'name = "model15"' in capsys.readouterr().out
+
+
+def test_a_disc_falling_past_the_capped_end_of_a_one_sided_bed_is_free() -> None:
+    bed = WallArrays.from_walls([Segment((0.0, 0.0), (10.0, 0.0), BED, end_caps=(False, True), side="left")])
+    d, _ = bed.distance(np.array([[12.0, -50.0]]), np.array([0]))
+    assert d[0] > 2.0  # the distance to the capped end, not a 50 m overlap
+    d, _ = bed.distance(np.array([[-0.05, -0.1]]), np.array([0]))
+    assert d[0] == pytest.approx(-0.1)  # just past the open end (a joint), under the surface: still the bed
