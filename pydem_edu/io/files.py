@@ -27,15 +27,22 @@ def _atomic_write(path: Path, text: str) -> None:
 
 
 def _plain(value: object) -> object:
+    """JSON-ready: NumPy scalars and arrays to Python, recursively; NaN and inf to None."""
     if isinstance(value, np.generic):
-        return value.item()
+        value = value.item()
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        value = value.tolist()
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
     return value
 
 
 def write_json(path: str | Path, data: Mapping[str, object]) -> None:
-    _atomic_write(Path(path), json.dumps({k: _plain(v) for k, v in data.items()}, indent=2) + "\n")
+    _atomic_write(Path(path), json.dumps(_plain(data), indent=2) + "\n")
 
 
 def write_csv(path: str | Path, columns: Mapping[str, Sequence[float]]) -> None:

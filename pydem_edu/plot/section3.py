@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Patch
 
 from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.plot.snapshots import draw_discs, draw_walls
@@ -35,19 +36,21 @@ def avalanche_snapshots(frames: Mapping[str, list], radii: np.ndarray, walls: Se
     draw_walls(ax, walls)
     picks = _pick_times(frames["time"])
     colours = ["tab:blue", "tab:orange", "tab:red"]
+    handles = []
     for colour, k in zip(colours, picks, strict=False):
         collection = draw_discs(ax, np.asarray(frames["centres"][k]), radii)
         collection.set_facecolor(colour)
-        collection.set_label(f"t = {frames['time'][k]:.1f} s")
+        handles.append(Patch(color=colour, label=f"t = {frames['time'][k]:.1f} s"))
     corners = window.corners()
-    ax.fill(corners[:, 0], corners[:, 1], fill=False, edgecolor="k", lw=1.0, ls="--", label="20 m window")
+    ax.fill(corners[:, 0], corners[:, 1], fill=False, edgecolor="k", lw=1.0, ls="--")
+    handles.append(Patch(fill=False, edgecolor="k", ls="--", label=f"{window.width:g} m window"))
     every = np.vstack([frames["centres"][k] for k in picks])
     ax.set_xlim(float(every[:, 0].min()) - 20.0, float(every[:, 0].max()) + 40.0)
     ax.set_ylim(-15.0, float(every[:, 1].max()) + 20.0)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="upper right", fontsize=9)
+    ax.legend(handles=handles, loc="upper right", fontsize=9)
     if ours is not None:
         text = "ours: " + ", ".join(f"{k} = {ours[k]:.4g}" for k in ("L", "F", "G", "Lf", "Tf") if ours.get(k) is not None)
         if paper:

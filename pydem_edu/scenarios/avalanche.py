@@ -81,6 +81,11 @@ class AvalancheScenario:
     v_n = 80 m/s (CR = 1 lets some reach almost free-fall speed) sink v_n sqrt(rho pi / K_n) ~ 1
     radius into it, whatever its size; the bed is one-sided (solid ground), so no disc passes
     through.  The largest overlap seen is recorded in metrics.json.
+    ``type_c_body``: how a C particle (0.3 m + 0.225 m discs, "jointed together by rigid contact
+    laws") is built: "clump" (default: a rigid body, exactly rigid) or "cluster" (two bodies and an
+    unbreakable elastic bond).  The bonded version stores the bond's vibration energy without
+    any damping (CR = 1), and the explicit integrator slowly pumps it (docs/concepts.md, known
+    limitations); the rigid clump has no internal vibration to pump.
     """
 
     name: str = "model3"
@@ -119,10 +124,13 @@ class AvalancheScenario:
     sample_interval: float = 0.1
     frame_interval: float = 1.0
     max_overlap_fraction: float = 1.5
+    type_c_body: str = "clump"
 
     def __post_init__(self) -> None:
         if self.particle_type not in PARTICLE_TYPES:
             raise ValueError(f"particle_type = {self.particle_type!r}; allowed: {', '.join(PARTICLE_TYPES)}")
+        if self.type_c_body not in ("clump", "cluster"):
+            raise ValueError(f"type_c_body = {self.type_c_body!r}; allowed: 'clump', 'cluster'")
         if self.normal_law not in NORMAL_LAWS:
             close = difflib.get_close_matches(self.normal_law, NORMAL_LAWS, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -216,7 +224,8 @@ class AvalancheScenario:
     @property
     def shape(self) -> ParticleShape:
         base = PARTICLE_TYPES[self.particle_type]
-        return ParticleShape(base.kind, tuple((x * self.particle_scale, y * self.particle_scale, r * self.particle_scale)
+        kind = "clump" if (self.particle_type == "C" and self.type_c_body == "clump") else base.kind
+        return ParticleShape(kind, tuple((x * self.particle_scale, y * self.particle_scale, r * self.particle_scale)
                                               for x, y, r in base.discs))
 
     @property
@@ -237,7 +246,8 @@ class AvalancheScenario:
 
     def packing_key(self) -> str:
         """A hash of what the packing depends on (to reuse one packing across models)."""
-        keys = ("particle_type", "density", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
+        keys = ("particle_type", "type_c_body",
+                "density", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
                 "arc_radius", "corner_height", "box_length", "box_thickness", "box_angle_deg")
         text = json.dumps({k: getattr(self, k) for k in keys}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:12]
@@ -258,7 +268,8 @@ _UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks"
           "flow_time": "s (t_s)", "window_width": "m", "window_height_fraction": "of H", "sample_interval": "s",
           "frame_interval": "s", "max_overlap_fraction": "of the smaller radius",
           "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the bed",
-          "particle_type": "A discs, B clumps, C clusters", "normal_law": ", ".join(NORMAL_LAWS),
+          "particle_type": "A discs, B clumps, C clusters",
+          "type_c_body": "clump (rigid) or cluster (bonded)", "normal_law": ", ".join(NORMAL_LAWS),
           "particle_scale": "x the paper's sizes", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]"}
 
 

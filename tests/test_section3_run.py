@@ -1,0 +1,72 @@
+"""A tiny section 3 avalanche end to end through the CLI: every output is written and readable."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import meshio
+import numpy as np
+import pytest
+
+from pydem_edu.cli import main
+
+TINY = """[scenario]
+preset = "model2"
+particle_scale = 5.0
+porosity = 0.3
+max_settle_time = 0.5
+max_duration = 2.0
+flow_time = 1.0
+sample_interval = 0.1
+frame_interval = 0.5
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tiny")
+    scenario = folder / "tiny.toml"
+    scenario.write_text(TINY)
+    out = folder / "out"
+    assert main(["run", str(scenario), "--out", str(out)]) == 0
+    return out
+
+
+def test_every_output_is_written(tiny_run) -> None:
+    for name in ("metrics.json", "timeseries.csv", "profile.csv", "final_state.npz", "avalanche.png",
+                 "timeseries.png", "vtk/frames.vtu.series"):
+        assert (tiny_run / name).exists(), name
+    assert (tiny_run / "animation.gif").exists() or (tiny_run / "animation.mp4").exists()
+    assert not any(p.name.endswith(".tmp") for p in tiny_run.rglob("*"))
+
+
+def test_metrics_are_complete_and_consistent(tiny_run) -> None:
+    metrics = json.loads((tiny_run / "metrics.json").read_text())
+    ours = metrics["ours"]
+    for key in ("L", "F", "G", "sigma", "Lf", "Tf", "t_s", "N_d", "N_c"):
+        assert ours[key] is not None and math.isfinite(ours[key]), key
+    # at t_s = 1 s the front has not reached the window at H/3 yet: no particle there, no mean
+    assert ours["N_d"] == 0 and ours["V_m"] is None and ours["zeta"] is None
+    assert metrics["scenario"]["particle_type"] == "B" and metrics["scenario"]["particle_scale"] == 5.0
+    assert metrics["paper"]["L"] == 1122.9  # same parameters as model 2 (coarser particles): compared with it
+    assert metrics["stop_reason"].startswith("max_duration")  # 2 s is far too short to come to rest
+    assert ours["F"] == pytest.approx(math.degrees(math.atan2(364.6, ours["L"])))
+    assert abs(metrics["balance_residual_over_dissipated"]) < 0.05
+    with (tiny_run / "timeseries.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    times = [float(r["time_s"]) for r in rows]
+    assert times[0] == 0.0 and times[-1] == pytest.approx(2.0, abs=0.11)
+    assert all(float(r["X_front_m"]) >= float(r["X_rear_m"]) for r in rows)
+    # two seconds after release the mass has started down the slope
+    assert float(rows[-1]["centre_x_m"]) > float(rows[0]["centre_x_m"])
+
+
+def test_vtk_series_opens_with_meshio(tiny_run) -> None:
+    index = json.loads((tiny_run / "vtk" / "frames.vtu.series").read_text())
+    assert [f["time"] for f in index["files"]] == pytest.approx([0.0, 0.5, 1.0, 1.5, 2.0], abs=0.05)
+    mesh = meshio.read(tiny_run / "vtk" / index["files"][-1]["name"])
+    state = np.load(tiny_run / "final_state.npz")
+    np.testing.assert_allclose(mesh.point_data["radius"], state["radii"])
+    np.testing.assert_allclose(mesh.points[:, :2], state["centres"], atol=1e-3)
