@@ -14,11 +14,12 @@ write into ``out``:
 * ``avalanche.png`` (Figures 4, 6, 8), ``timeseries.png`` (Figure 5, front/rear, energy ledger),
   ``animation.gif`` or ``.mp4``.
 
-Stopping criterion (documented in docs/concepts.md): every sample, the deposit is the particles
-between X_rear and X_front (gap rules); the run is at rest once, over the last ``rest_window``
-seconds, the mean speed of the deposit's particles has stayed below ``rest_speed`` and X_front
-and X_rear have moved less than one mean disc diameter; it is cut at ``max_duration`` seconds
-after release otherwise (``at_rest: false`` in metrics.json).
+Stopping criterion (docs/section3.md): every sample, the deposit is the particles between X_rear
+and X_front (gap rules); the run is at rest once, over the last ``rest_window`` seconds, the
+*median* speed of the deposit's particles has stayed below ``rest_speed`` and the deposit's
+centre of mass has moved less than one mean disc diameter (the median, because perfect discs
+roll on a flat bed without losing energy: a few keep rolling for ever); it is cut at
+``max_duration`` seconds after release otherwise (``at_rest: false`` in metrics.json).
 
 Ctrl-C saves ``checkpoint.pkl`` (the whole simulation and the records so far);
 ``run_avalanche(..., resume=True)`` (``pydem-edu run ... --resume``) continues from it.
@@ -74,7 +75,9 @@ def _sample(prepared: PreparedAvalanche, record: RunRecord) -> None:
     e = sim.energy
     row = {
         "time_s": t, "X_front_m": x_front, "X_rear_m": x_rear,
-        "deposit_mean_speed_mps": float(speed[in_deposit].mean()), "max_speed_mps": float(speed.max()),
+        "deposit_mean_speed_mps": float(speed[in_deposit].mean()),
+        "deposit_median_speed_mps": float(np.median(speed[in_deposit])), "max_speed_mps": float(speed.max()),
+        "deposit_centre_x_m": float(np.average(view.position[in_deposit, 0], weights=view.mass[in_deposit])),
         "centre_x_m": float(np.average(view.position[:, 0], weights=view.mass)),
         "centre_y_m": float(np.average(view.position[:, 1], weights=view.mass)),
         "contacts": len(contacts),
@@ -128,11 +131,9 @@ def at_rest(record: RunRecord, scenario: AvalancheScenario) -> bool:
     recent = times >= times[-1] - scenario.rest_window
     if np.count_nonzero(recent) < 3:
         return False
-    speed = np.asarray(series["deposit_mean_speed_mps"])[recent]
-    front = np.asarray(series["X_front_m"])[recent]
-    rear = np.asarray(series["X_rear_m"])[recent]
-    return bool(np.all(speed < scenario.rest_speed) and np.ptp(front) < record.mean_diameter
-                and np.ptp(rear) < record.mean_diameter)
+    speed = np.asarray(series["deposit_median_speed_mps"])[recent]
+    centre = np.asarray(series["deposit_centre_x_m"])[recent]
+    return bool(np.all(speed < scenario.rest_speed) and np.ptp(centre) < record.mean_diameter)
 
 
 def _log(message: str) -> None:

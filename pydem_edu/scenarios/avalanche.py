@@ -41,6 +41,7 @@ from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.banton2009 import TABLE2, Section3Geometry, preset
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.walls import Segment
 
 #: the paper's particle types (section 3.2, Figure 3) at nominal size [m]
 PARTICLE_TYPES = {
@@ -71,9 +72,9 @@ class AvalancheScenario:
     particle size times this; the quick version uses 3: nine times fewer, coarser particles in
     the same geometry), ``seed``.  Geometry: see :class:`Section3Geometry`.  Procedure:
     ``settle_damping``, ``settle_speed``, ``max_settle_time``; ``damping_chi`` Cundall damping
-    after release (0 = none).  Stopping: at rest when, over ``rest_window`` s, the mean speed of
-    the deposit's particles stays below ``rest_speed`` and its front and rear move less than
-    one mean particle diameter; ``max_duration`` s after release at most.  Measurements:
+    after release (0 = none).  Stopping: at rest when, over ``rest_window`` s, the median speed of
+    the deposit's particles stays below ``rest_speed`` and its centre of mass moves less than
+    one mean disc diameter; ``max_duration`` s after release at most.  Measurements:
     ``flow_time`` t_s, ``window_width``, ``window_height_fraction`` (of H); ``sample_interval``
     (time series) and ``frame_interval`` (snapshots, VTK, animation) in s.
     ``max_overlap_fraction``: the run stops with an error past this overlap / smaller radius;
@@ -115,7 +116,7 @@ class AvalancheScenario:
     settle_speed: float = 0.02
     max_settle_time: float = 6.0
     damping_chi: float = 0.0
-    rest_speed: float = 0.05
+    rest_speed: float = 0.1
     rest_window: float = 2.0
     max_duration: float = 150.0
     flow_time: float = 15.0
@@ -315,6 +316,9 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     particle_model, wall_model = scenario.contact_models()
     bodies = packing.make_bodies(scenario.rock, bond=particle_model.bond)
     profile = geometry.profile(scenario.bed)
+    # a stop at the far end of the run-out: discs that roll for ever stay in the domain
+    far = scenario.flat_length
+    profile.append(Segment((far, 50.0), (far, 0.0), scenario.bed, side="left"))
     box = geometry.box_walls(scenario.bed)
     sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
                      damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
