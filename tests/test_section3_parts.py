@@ -120,3 +120,22 @@ def test_a_disc_falling_past_the_capped_end_of_a_one_sided_bed_is_free() -> None
     assert d[0] > 2.0  # the distance to the capped end, not a 50 m overlap
     d, _ = bed.distance(np.array([[-0.05, -0.1]]), np.array([0]))
     assert d[0] == pytest.approx(-0.1)  # just past the open end (a joint), under the surface: still the bed
+
+
+def test_the_scenario_walls_leave_the_whole_run_out_free() -> None:
+    from pydem_edu.bodies.shapes import ParticleShape
+    from pydem_edu.packing.redf import Packing
+    from pydem_edu.scenarios.avalanche import build
+
+    scenario = AvalancheScenario.from_preset("model1")
+    one = Packing(ParticleShape.disc(0.3), scenario.geometry.box_polygon(), np.array([1.0]),
+                  scenario.geometry.box_polygon().mean(axis=0, keepdims=True), np.zeros(1), 0.18, 0.18, 0.0, [], 0.0)
+    sim, box = build(scenario, one)
+    walls = WallArrays.from_walls(sim.walls)
+    # points just above the slope, the arc and the flat, up to the stop at its far end
+    points = np.array([[-300.0, 290.0], [-20.0, 6.0], [0.0, 1.0], [500.0, 1.0], [1999.0, 1.0], [1999.0, 40.0]])
+    for k in range(len(walls)):
+        if k in box:
+            continue
+        distance, _ = walls.distance(points, np.full(len(points), k))
+        assert np.all(distance > 0.0), (sim.walls[k], distance)

@@ -318,7 +318,7 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     profile = geometry.profile(scenario.bed)
     # a stop at the far end of the run-out: discs that roll for ever stay in the domain
     far = scenario.flat_length
-    profile.append(Segment((far, 50.0), (far, 0.0), scenario.bed, side="left"))
+    profile.append(Segment((far, 50.0), (far, 0.0), scenario.bed, side="right"))  # free side: x < far
     box = geometry.box_walls(scenario.bed)
     sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
                      damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
