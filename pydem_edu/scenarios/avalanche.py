@@ -82,6 +82,9 @@ class AvalancheScenario:
     v_n = 80 m/s (CR = 1 lets some reach almost free-fall speed) sink v_n sqrt(rho pi / K_n) ~ 1
     radius into it, whatever its size; the bed is one-sided (solid ground), so no disc passes
     through.  The largest overlap seen is recorded in metrics.json.
+    ``dt_safety``: the time step as a fraction of the stability limit, 0.25 by default (about 12
+    steps per loading half of a contact): one hysteretic impact then returns CR within 0.35 % for
+    CR in [0.1, 1] (measured, against 0.16 % at the engine's default 0.1), for 2.5 times fewer steps.
     ``type_c_body``: how a C particle (0.3 m + 0.225 m discs, "jointed together by rigid contact
     laws") is built: "clump" (default: a rigid body, exactly rigid) or "cluster" (two bodies and an
     unbreakable elastic bond).  The bonded version stores the bond's vibration energy without
@@ -126,10 +129,12 @@ class AvalancheScenario:
     frame_interval: float = 1.0
     max_overlap_fraction: float = 1.5
     type_c_body: str = "clump"
+    dt_safety: float = 0.25
 
     def __post_init__(self) -> None:
         if self.particle_type not in PARTICLE_TYPES:
             raise ValueError(f"particle_type = {self.particle_type!r}; allowed: {', '.join(PARTICLE_TYPES)}")
+        require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
         if self.type_c_body not in ("clump", "cluster"):
             raise ValueError(f"type_c_body = {self.type_c_body!r}; allowed: 'clump', 'cluster'")
         if self.normal_law not in NORMAL_LAWS:
@@ -270,7 +275,8 @@ _UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks"
           "frame_interval": "s", "max_overlap_fraction": "of the smaller radius",
           "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the bed",
           "particle_type": "A discs, B clumps, C clusters",
-          "type_c_body": "clump (rigid) or cluster (bonded)", "normal_law": ", ".join(NORMAL_LAWS),
+          "type_c_body": "clump (rigid) or cluster (bonded)",
+          "dt_safety": "of the stability limit", "normal_law": ", ".join(NORMAL_LAWS),
           "particle_scale": "x the paper's sizes", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]"}
 
 
@@ -322,7 +328,7 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     box = geometry.box_walls(scenario.bed)
     sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
                      damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
-                     max_overlap_fraction=scenario.max_overlap_fraction)
+                     max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety)
     return sim, list(range(len(profile), len(profile) + len(box)))
 
 
