@@ -63,3 +63,20 @@ def test_deposit_metrics_of_a_uniform_flat_deposit():
     gf = centres.mean(axis=0)
     assert m.G == pytest.approx(math.degrees(math.atan((350.0 - gf[1]) / (gf[0] - 20.0))))
     assert m.sigma == pytest.approx(math.sqrt(np.var(x) + np.var(y)))
+
+
+def test_a_grain_in_mid_bounce_is_not_deposit_thickness():
+    """Tf over the particles touching something; a grain 40 m up (CR = 1 bounces for ever) is left out."""
+    x = np.repeat(np.arange(300.0, 400.0 + 1e-9, 0.6), 2)
+    y = np.tile([0.3, 0.9], len(x) // 2)
+    centres = np.vstack([np.column_stack([x, y]), [[350.0, 40.0]]])
+    touching = np.r_[np.ones(len(x), dtype=bool), False]
+    bed = [Segment((-10.0, 0.0), (2000.0, 0.0), BED)]
+    args = (centres, np.full(len(centres), 0.3), D, np.array([20.0, 350.0]), np.array([0.0, 364.6]), bed)
+    assert deposit_metrics(*args).Tf == pytest.approx(40.3)
+    assert deposit_metrics(*args, thickness_mask=touching).Tf == pytest.approx(1.2)
+    # masses weight G_f: a grain a million times heavier than the rest puts G_f at itself
+    masses = np.ones(len(centres))
+    masses[-1] = 1e6
+    assert deposit_metrics(*args, masses=masses).G == pytest.approx(math.degrees(math.atan2(350.0 - 40.0, 350.0 - 20.0)),
+                                                                    abs=0.01)

@@ -10,7 +10,8 @@ Definitions (paper section 3.1 and Table 2 footnote; NOTES section 3; choices ma
 * G = atan((y_Gi - y_Gf) / (x_Gf - x_Gi)), the travel angle of the centre of mass.
 * sigma: root-mean-square distance of the particles from their centre of mass* (2-D, unweighted).
 * Tf: the largest distance from the bed of a particle's outer edge*, over the deposit
-  (X_rear <= x <= X_front), i.e. the thickness measured normal to the bed.
+  (X_rear <= x <= X_front), i.e. the thickness measured normal to the bed; the runner counts
+  only particles touching something* (a grain in mid-bounce is not deposit).
 
 "Particles" are whatever the caller passes: disc centres, or the centres of mass of clumps and
 clusters (``particle_centres``).  Lengths in m, angles in degrees.
@@ -100,16 +101,20 @@ def deposit_metrics(
     corner: np.ndarray,
     bed: list[Wall],
     masses: np.ndarray | None = None,
+    thickness_mask: np.ndarray | None = None,
 ) -> DepositMetrics:
     """All deposit measurements of Table 2 for particles at ``centres`` with outer radii ``radii``.
 
     ``initial_centre`` is G_i, ``corner`` the upslope corner of the initial mass (x, H).  G_f is
     the centre of mass when ``masses`` are given (then pass G_i weighted the same way), else
-    the mean of the centres.
+    the mean of the centres.  ``thickness_mask`` (bool per particle) limits Tf to those particles
+    (e.g. the ones touching something, not a grain in mid-bounce).
     """
     centres = np.asarray(centres, dtype=float)
     x_rear, x_front = (rear_position(centres[:, 0], mean_diameter), front_position(centres[:, 0], mean_diameter))
     in_deposit = (centres[:, 0] >= x_rear) & (centres[:, 0] <= x_front)
+    if thickness_mask is not None and np.any(in_deposit & np.asarray(thickness_mask, dtype=bool)):
+        in_deposit &= np.asarray(thickness_mask, dtype=bool)
     runout = x_front - float(corner[0])
     return DepositMetrics(
         X_front=x_front,

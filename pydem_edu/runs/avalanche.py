@@ -241,9 +241,16 @@ def run_avalanche(
 def _metrics(prepared: PreparedAvalanche, record: RunRecord, wall_prepare: float) -> dict:
     sim, scenario = prepared.sim, prepared.scenario
     view = particle_view(sim)
+    # Tf over the particles resting on something: a grain still bouncing (CR = 1) is not deposit
+    contacts = sim.contacts
+    touching = np.zeros(len(view), dtype=bool)
+    touching[view.disc_particle[contacts.disc_a]] = True
+    touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
     deposit = deposit_metrics(view.position, view.radius, record.mean_diameter, record.initial_centre,
-                              prepared.corner, scenario.geometry.profile(scenario.bed), masses=view.mass)
+                              prepared.corner, scenario.geometry.profile(scenario.bed), masses=view.mass,
+                              thickness_mask=touching)
     ours = {**deposit.as_dict(), **(record.flow or {}), "N_c": len(view)}
+    airborne = int(np.sum(~touching))
     paper = scenario.paper_results()
     if paper is not None:
         paper = {**paper, "N_c": {"A": 2762, "B": 1361, "C": 1735}[scenario.particle_type]}
@@ -259,6 +266,7 @@ def _metrics(prepared: PreparedAvalanche, record: RunRecord, wall_prepare: float
         "stop_reason": record.stop_reason,
         "simulated_time_after_release_s": sim.time - record.release_time,
         "max_overlap_fraction_seen": max(record.series["max_overlap_fraction"]),
+        "particles_without_contact_at_end": airborne,
         "settle_time_s": prepared.settle_time,
         "dt_s": sim.dt,
         "steps": sim.step_count,

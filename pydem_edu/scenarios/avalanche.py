@@ -322,9 +322,11 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     particle_model, wall_model = scenario.contact_models()
     bodies = packing.make_bodies(scenario.rock, bond=particle_model.bond)
     profile = geometry.profile(scenario.bed)
-    # a stop at the far end of the run-out: discs that roll for ever stay in the domain
+    # a stop at the far end of the run-out, higher than anything can bounce (the release height):
+    # discs that roll or bounce for ever (CR = 1) stay in the domain
     far = scenario.flat_length
-    profile.append(Segment((far, 50.0), (far, 0.0), scenario.bed, side="right"))  # free side: x < far
+    top = scenario.corner_height + 2.0 * scenario.box_thickness
+    profile.append(Segment((far, top), (far, 0.0), scenario.bed, side="right"))  # free side: x < far
     box = geometry.box_walls(scenario.bed)
     sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
                      damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
