@@ -7,8 +7,10 @@ Definitions (paper section 3.1 and Table 2 footnote; NOTES section 3; choices ma
 * X_rear: likewise walked backward with a gap of 7.5 mean diameters.
 * Lf = X_front - X_rear, the deposit length.
 * L = X_front - x of the upslope corner of the initial mass; F = atan(H / L), the Fahrboeschung.
-* G = atan((y_Gi - y_Gf) / (x_Gf - x_Gi)), the travel angle of the centre of mass.
-* sigma: root-mean-square distance of the particles from their centre of mass* (2-D, unweighted).
+* G = atan((y_Gi - y_Gf) / (x_Gf - x_Gi)), the travel angle of the centre of mass; G_f is the
+  centre of the deposit's particles (X_rear <= x <= X_front; "the final deposit").
+* sigma: root-mean-square distance of the deposit's particles from their centre* (2-D,
+  unweighted; Table 2's footnote: "the particle distribution in the deposit").
 * Tf: the largest distance from the bed of a particle's outer edge*, over the deposit
   (X_rear <= x <= X_front), i.e. the thickness measured normal to the bed; the runner counts
   only particles touching something* (a grain in mid-bounce is not deposit).
@@ -113,6 +115,9 @@ def deposit_metrics(
     centres = np.asarray(centres, dtype=float)
     x_rear, x_front = (rear_position(centres[:, 0], mean_diameter), front_position(centres[:, 0], mean_diameter))
     in_deposit = (centres[:, 0] >= x_rear) & (centres[:, 0] <= x_front)
+    weights = None if masses is None else np.asarray(masses, dtype=float)[in_deposit]
+    final_centre = np.average(centres[in_deposit], axis=0, weights=weights)
+    sigma = spread(centres[in_deposit])
     if thickness_mask is not None and np.any(in_deposit & np.asarray(thickness_mask, dtype=bool)):
         in_deposit &= np.asarray(thickness_mask, dtype=bool)
     runout = x_front - float(corner[0])
@@ -121,9 +126,8 @@ def deposit_metrics(
         X_rear=x_rear,
         L=runout,
         F=math.degrees(math.atan2(float(corner[1]), runout)),
-        G=travel_angle(initial_centre, centres.mean(axis=0) if masses is None
-                       else np.average(centres, axis=0, weights=np.asarray(masses, dtype=float))),
-        sigma=spread(centres),
+        G=travel_angle(initial_centre, final_centre),
+        sigma=sigma,
         Lf=x_front - x_rear,
         Tf=thickness(centres[in_deposit], np.asarray(radii)[in_deposit], bed),
     )
