@@ -94,9 +94,22 @@ class _ContactSet:
         self.stored = (0.0, 0.0)  # total stored normal and shear energy at the last step [J]
         self.active = np.zeros(0, dtype=np.int64)  # rows in contact at the last step
         self.last: dict[str, np.ndarray] = {}
+        self.keys = np.zeros(0, dtype=np.int64)  # pair key of every candidate row
 
     def __len__(self) -> int:
         return len(self.first)
+
+
+def _remap_last_contacts(contact_set: _ContactSet, keys: np.ndarray) -> None:
+    """After a rebuild, point the last step's contacts (``sim.contacts``) at their new candidate rows."""
+    if len(contact_set.active):
+        old_keys = contact_set.keys[contact_set.active]
+        order = np.argsort(keys, kind="stable")
+        position = np.clip(np.searchsorted(keys[order], old_keys), 0, max(len(keys) - 1, 0))
+        found = (keys[order][position] == old_keys) if len(keys) else np.zeros(len(old_keys), dtype=bool)
+        contact_set.active = order[position[found]]
+        contact_set.last = {k: v[found] for k, v in contact_set.last.items()}
+    contact_set.keys = keys
 
 
 class Simulation:
@@ -431,6 +444,7 @@ class Simulation:
             else:
                 keys = pair_keys(first, second, n)
             contact_set.history.remap(keys)
+            _remap_last_contacts(contact_set, keys)
             contact_set.first, contact_set.second = first, second
             contact_set.body_first = d.body[first]
             contact_set.radius_first = d.radius[first]

@@ -139,3 +139,16 @@ def test_the_scenario_walls_leave_the_whole_run_out_free() -> None:
             continue
         distance, _ = walls.distance(points, np.full(len(points), k))
         assert np.all(distance > 0.0), (sim.walls[k], distance)
+
+
+def test_contacts_stay_readable_after_walls_are_removed() -> None:
+    """sim.contacts after a rebuild (remove_walls) points at the rebuilt candidate rows."""
+    discs = [Disc(0.3, ROCK, position=(0.6 * k, 0.3)) for k in range(5)]
+    sim = Simulation(discs, [Segment((-5.0, 0.0), (5.0, 0.0), BED), Segment((-0.3, 0.0), (-0.3, 2.0), BED)])
+    sim.run(duration=0.05)
+    before = sim.contacts
+    pairs_before = int(np.sum(~before.is_wall))
+    sim.remove_walls([1])
+    after = sim.contacts
+    assert int(np.sum(~after.is_wall)) == pairs_before  # the disc-disc contacts are still listed
+    np.testing.assert_allclose(after.normal_force[~after.is_wall], before.normal_force[~before.is_wall])

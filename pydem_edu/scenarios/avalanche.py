@@ -82,9 +82,9 @@ class AvalancheScenario:
     v_n = 80 m/s (CR = 1 lets some reach almost free-fall speed) sink v_n sqrt(rho pi / K_n) ~ 1
     radius into it, whatever its size; the bed is one-sided (solid ground), so no disc passes
     through.  The largest overlap seen is recorded in metrics.json.
-    ``dt_safety``: the time step as a fraction of the stability limit, 0.25 by default (about 12
-    steps per loading half of a contact): one hysteretic impact then returns CR within 0.35 % for
-    CR in [0.1, 1] (measured, against 0.16 % at the engine's default 0.1), for 2.5 times fewer steps.
+    ``dt_safety``: the time step as a fraction of the stability limit, 0.1 by default (the
+    engine's).  0.25 keeps one impact's CR within 0.35 % but let clumps in the quick models 5, 8,
+    8b and 9 interpenetrate (overlaps > 1.5 radii between particles): not safe in dense flows.
     ``type_c_body``: how a C particle (0.3 m + 0.225 m discs, "jointed together by rigid contact
     laws") is built: "clump" (default: a rigid body, exactly rigid) or "cluster" (two bodies and an
     unbreakable elastic bond).  The bonded version stores the bond's vibration energy without
@@ -129,7 +129,7 @@ class AvalancheScenario:
     frame_interval: float = 1.0
     max_overlap_fraction: float = 1.5
     type_c_body: str = "clump"
-    dt_safety: float = 0.25
+    dt_safety: float = 0.1
 
     def __post_init__(self) -> None:
         if self.particle_type not in PARTICLE_TYPES:
