@@ -65,7 +65,10 @@ def test_metrics_are_complete_and_consistent(tiny_run) -> None:
 
 def test_vtk_series_opens_with_meshio(tiny_run) -> None:
     index = json.loads((tiny_run / "vtk" / "frames.vtu.series").read_text())
-    assert [f["time"] for f in index["files"]] == pytest.approx([0.0, 0.5, 1.0, 1.5, 2.0], abs=0.05)
+    times = [f["time"] for f in index["files"]]
+    assert times[:4] == pytest.approx([0.0, 0.5, 1.0, 1.5], abs=0.05)  # every frame_interval
+    metrics = json.loads((tiny_run / "metrics.json").read_text())
+    assert times[-1] == pytest.approx(metrics["simulated_time_after_release_s"])  # and the final state
     mesh = meshio.read(tiny_run / "vtk" / index["files"][-1]["name"])
     state = np.load(tiny_run / "final_state.npz")
     np.testing.assert_allclose(mesh.point_data["radius"], state["radii"])

@@ -77,11 +77,15 @@ class AvalancheScenario:
     one mean disc diameter; ``max_duration`` s after release at most.  Measurements:
     ``flow_time`` t_s, ``window_width``, ``window_height_fraction`` (of H); ``sample_interval``
     (time series) and ``frame_interval`` (snapshots, VTK, animation) in s.
-    ``max_overlap_fraction``: the run stops with an error past this overlap / smaller radius;
-    1.5 by default because the paper's stiffness (1.5e8 N/m) lets a particle that hits the bed at
-    v_n = 80 m/s (CR = 1 lets some reach almost free-fall speed) sink v_n sqrt(rho pi / K_n) ~ 1
-    radius into it, whatever its size; the bed is one-sided (solid ground), so no disc passes
-    through.  The largest overlap seen is recorded in metrics.json.
+    Stiffness: 6e8 N/m, four times NOTES section 1's 1.5e8 N/m.  With CR = 1 the fastest grains
+    reach 85-92 m/s (a little above free fall from the box, by collisions at the front); a grain
+    hitting the bed or another grain at such a speed sinks into it by v_n sqrt(rho pi / K_n),
+    whatever its size: about one radius at 1.5e8 N/m, where the quick models 6, 8, 8b and 9 ended
+    with grains interpenetrating by more than 1.5 radii.  Four times stiffer halves those overlaps
+    for twice the steps; rigid grains should not depend on it (set kn = 1.5e8 to see).
+    ``max_overlap_fraction``: the run stops with an error past this overlap / smaller radius, 1.5
+    by default: the bed is one-sided (solid ground), so no disc passes through it; the largest
+    overlap seen is recorded in metrics.json.
     ``dt_safety``: the time step as a fraction of the stability limit, 0.1 by default (the
     engine's).  0.25 keeps one impact's CR within 0.35 % but let clumps in the quick models 5, 8,
     8b and 9 interpenetrate (overlaps > 1.5 radii between particles): not safe in dense flows.
@@ -100,10 +104,10 @@ class AvalancheScenario:
     CRs: float = 1.0
     normal_law: str = "hysteretic_cr"
     density: float = 3283.0
-    kn: float = 1.5e8
-    ks: float = 1.5e8
-    kn_bed: float = 1.5e8
-    ks_bed: float = 1.5e8
+    kn: float = 6.0e8
+    ks: float = 6.0e8
+    kn_bed: float = 6.0e8
+    ks_bed: float = 6.0e8
     porosity: float = 0.18
     dispersity: float = 0.3
     particle_scale: float = 1.0
