@@ -73,3 +73,31 @@ def test_vtk_series_opens_with_meshio(tiny_run) -> None:
     state = np.load(tiny_run / "final_state.npz")
     np.testing.assert_allclose(mesh.point_data["radius"], state["radii"])
     np.testing.assert_allclose(mesh.points[:, :2], state["centres"], atol=1e-3)
+
+
+def test_ctrl_c_saves_a_checkpoint_and_resume_finishes_the_run(tmp_path, monkeypatch) -> None:
+    import pydem_edu.runs.avalanche as runner
+    from pydem_edu.scenarios.avalanche import AvalancheScenario
+
+    scenario_file = tmp_path / "tiny.toml"
+    scenario_file.write_text(TINY)
+    scenario = AvalancheScenario.from_toml(scenario_file)
+    original = runner._sample
+    calls = {"n": 0}
+
+    def interrupted(prepared, record):
+        calls["n"] += 1
+        if calls["n"] == 6:  # five samples after release: Ctrl-C
+            raise KeyboardInterrupt
+        return original(prepared, record)
+
+    monkeypatch.setattr(runner, "_sample", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_avalanche(scenario, tmp_path, progress=False, vtk=False, animation=False)
+    assert (tmp_path / "checkpoint.pkl").exists() and not (tmp_path / "metrics.json").exists()
+    metrics = runner.run_avalanche(scenario, tmp_path, progress=False, vtk=False, animation=False, resume=True)
+    assert metrics["simulated_time_after_release_s"] == pytest.approx(2.0, abs=0.11)
+    assert not (tmp_path / "checkpoint.pkl").exists()
+    with (tmp_path / "timeseries.csv").open() as handle:
+        times = [float(r["time_s"]) for r in csv.DictReader(handle)]
+    assert np.all(np.diff(times) > 0)  # one continuous record across the interruption
