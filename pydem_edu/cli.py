@@ -110,7 +110,7 @@ def _table2(args: argparse.Namespace) -> int:
 
     models = None if args.models is None else [m if m.startswith("model") else f"model{m}" for m in args.models.split(",")]
     run_table2(Path(args.out), models=models, quick=args.quick, workers=args.workers, overwrite=args.overwrite,
-               runs_dir=Path(args.runs_dir) if args.runs_dir else None, cache_dir=args.cache)
+               runs_dir=Path(args.runs_dir) if args.runs_dir else None, cache_dir=args.cache, reuse=args.reuse)
     return 0
 
 
@@ -142,6 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     table2.add_argument("--runs-dir", default=None, help="where each model's run goes (default: OUT/runs)")
     table2.add_argument("--cache", default=None, help="REDF packing cache (default: RUNS_DIR/packings)")
     table2.add_argument("--overwrite", action="store_true")
+    table2.add_argument("--reuse", action="store_true", help="keep the models already finished in RUNS_DIR, run the rest")
     table2.set_defaults(handler=_table2)
 
     demo = commands.add_parser("demo", help="run a small avalanche to rest and draw it")
