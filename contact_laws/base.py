@@ -30,6 +30,7 @@ in place of phi_mj (paper, end of section 2).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,6 +131,18 @@ class NormalLaw(ContactLaw):
         """(V_f/V_i)**2 of one isolated normal impact, or None if the law has no closed form."""
         return None
 
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float, float]] | None:
+        """The law for one contact, in plain Python on floats, for the compiled engine; or None.
+
+        Returns ``(function, (p0, p1))``: the engine compiles ``function`` with Numba and calls
+        ``function(p0, p1, U_n, dU_n, dU_n/dt, K_n, m_eff, dt, h)`` for every contact, where ``h``
+        is the law's single history value of the previous step (0 if it keeps none); it returns
+        ``(applied F_n [N], new h, stored energy [J])``.  It must compute exactly what
+        :meth:`normal_force` and :meth:`stored_energy` compute.  A law without a twin (the
+        default, and any law with more than one history field) runs through NumPy.
+        """
+        return None
+
 
 class TangentialLaw(ContactLaw):
     """A law for the shear force F_s of a contact, given its normal force."""
@@ -146,6 +159,16 @@ class TangentialLaw(ContactLaw):
 
     def shear_limit(self, batch: ContactBatch, normal_force: np.ndarray) -> np.ndarray | None:
         """Largest |F_s| [N] the law allows per contact, or None if it has no bound."""
+        return None
+
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float]] | None:
+        """The law for one contact, in plain Python on floats, for the compiled engine; or None.
+
+        Returns ``(function, (p0,))``; the engine calls ``function(p0, dU_s, K_s, tan(phi_m), F_n,
+        h)`` with ``h`` the law's single history value of the previous step, and it returns
+        ``(F_s [N], new h, stored energy [J])``, exactly what :meth:`shear_force` and
+        :meth:`stored_energy` compute.  None (the default): the law runs through NumPy.
+        """
         return None
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from contact_laws.base import ContactBatch, History, TangentialLaw, require_in_range
@@ -51,3 +53,19 @@ class Coulomb(TangentialLaw):
 
     def stored_energy(self, batch: ContactBatch, shear_force: np.ndarray, history: History) -> np.ndarray:
         return 0.5 * shear_force * shear_force / batch.ks
+
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float]]:
+        return coulomb_contact, (self.Rs,)
+
+
+def coulomb_contact(Rs: float, shear_increment: float, ks: float, tan_friction: float, normal_force: float,
+                    shear_force_before: float) -> tuple[float, float, float]:
+    """One contact of :meth:`Coulomb.shear_force`, for the compiled engine (same equations).
+
+    Returns (F_s [N], the history ``shear_force`` [N], stored energy [J]).
+    """
+    trial = shear_force_before - ks * shear_increment  # eq 5
+    limit = max(Rs, max(normal_force, 0.0) * tan_friction)  # eq 6
+    magnitude = abs(trial)
+    force = trial * (limit / magnitude) if magnitude > limit else trial
+    return force, force, 0.5 * force * force / ks

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from contact_laws.base import ContactBatch, History, TangentialLaw
@@ -23,3 +25,12 @@ class Frictionless(TangentialLaw):
 
     def shear_limit(self, batch: ContactBatch, normal_force: np.ndarray) -> np.ndarray:
         return np.zeros_like(normal_force)
+
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float]]:
+        return frictionless_contact, (0.0,)
+
+
+def frictionless_contact(unused: float, shear_increment: float, ks: float, tan_friction: float,
+                         normal_force: float, unused_history: float) -> tuple[float, float, float]:
+    """One contact of :meth:`Frictionless.shear_force`, for the compiled engine: F_s = 0."""
+    return 0.0, 0.0, 0.0

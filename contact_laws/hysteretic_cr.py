@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from contact_laws.base import ContactBatch, History, NormalLaw, require_in_range
@@ -68,3 +70,27 @@ class HystereticCR(NormalLaw):
 
     def expected_energy_ratio(self) -> float:
         return self.CR
+
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float, float]]:
+        return hysteretic_cr_contact, (self.CR, float(self.resolve_turning_point))
+
+
+def hysteretic_cr_contact(CR: float, resolve_turning_point: float, overlap: float, overlap_increment: float,
+                          normal_rate: float, kn: float, effective_mass: float, dt: float,
+                          force_before: float) -> tuple[float, float, float]:
+    """One contact of :meth:`HystereticCR.normal_force`, for the compiled engine (same equations).
+
+    Returns (applied F_n [N], the history ``force`` [N], stored energy [J]).
+    """
+    overlap = max(overlap, 0.0)
+    secant = CR * kn * overlap  # eq 9
+    loading = overlap_increment >= 0.0
+    loaded = max(force_before + kn * overlap_increment, secant)  # eq 8
+    force = loaded if loading else secant
+    applied = force
+    if resolve_turning_point != 0.0 and CR < 1.0 and loading and normal_rate > 0.0:
+        kick = loaded * dt / effective_mass
+        if kick > normal_rate:
+            phi = normal_rate / kick
+            applied = phi * loaded + (1.0 - phi) * secant
+    return applied, force, 0.5 * CR * kn * overlap * overlap

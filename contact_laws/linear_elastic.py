@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from contact_laws.base import ContactBatch, History, NormalLaw
@@ -26,3 +28,17 @@ class LinearElastic(NormalLaw):
 
     def expected_energy_ratio(self) -> float:
         return 1.0
+
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float, float]]:
+        return linear_elastic_contact, (0.0, 0.0)
+
+
+def linear_elastic_contact(unused_a: float, unused_b: float, overlap: float, overlap_increment: float,
+                           normal_rate: float, kn: float, effective_mass: float, dt: float,
+                           unused_history: float) -> tuple[float, float, float]:
+    """One contact of :meth:`LinearElastic.normal_force`, for the compiled engine (same equation).
+
+    Returns (F_n [N], 0 (no history), stored energy [J]).
+    """
+    force = kn * max(overlap, 0.0)
+    return force, 0.0, 0.5 * force * force / kn

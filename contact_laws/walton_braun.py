@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from contact_laws.base import ContactBatch, History, NormalLaw, require_in_range
@@ -53,3 +55,18 @@ class WaltonBraun(NormalLaw):
 
     def expected_energy_ratio(self) -> float:
         return self.CR
+
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float, float]]:
+        return walton_braun_contact, (self.CR, 0.0)
+
+
+def walton_braun_contact(CR: float, unused: float, overlap: float, overlap_increment: float,
+                         normal_rate: float, kn: float, effective_mass: float, dt: float,
+                         max_overlap_before: float) -> tuple[float, float, float]:
+    """One contact of :meth:`WaltonBraun.normal_force`, for the compiled engine (same equations).
+
+    Returns (F_n [N], the history ``max_overlap`` U_max [m], stored energy [J]).
+    """
+    max_overlap = max(max_overlap_before, overlap)
+    force = max(min(kn * overlap, kn / CR * (overlap - (1.0 - CR) * max_overlap)), 0.0)
+    return force, max_overlap, 0.5 * force * force * CR / kn

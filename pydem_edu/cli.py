@@ -67,7 +67,7 @@ def _bench(args: argparse.Namespace) -> int:
 
     sizes = [int(s) for s in args.sizes.split(",")]
     run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
-        track_energy=args.track_energy)
+        track_energy=args.track_energy, kernels=tuple(args.kernel.split(",")))
     return 0
 
 
@@ -155,6 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser("bench", help="throughput of the column collapse (optionally beside LAMMPS)")
     bench.add_argument("--sizes", default="30,60,120", help="column sides, comma-separated (N = side^2)")
     bench.add_argument("--steps", type=int, default=20000)
+    bench.add_argument("--kernel", default="auto",
+                       help="contact kernel(s), comma-separated: auto, numpy, compiled (default auto)")
     bench.add_argument("--repeats", type=int, default=3)
     bench.add_argument("--lammps", action="store_true", help="also run ../shared/bench/lammps_throughput.sh")
     bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")

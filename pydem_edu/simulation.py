@@ -28,7 +28,7 @@ from contact_laws.model import ContactModel
 from pydem_edu import timestep
 from pydem_edu.bodies.base import Body
 from pydem_edu.contacts import narrow_phase
-from pydem_edu.contacts.history import PairHistory
+from pydem_edu.contacts.history import PairHistory, is_ascending
 from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
 from pydem_edu.damping import Damping, NoDamping
@@ -45,6 +45,7 @@ from pydem_edu.walls import Wall, WallArrays
 #: step (for dU_n), and, for the energy ledger, the applied forces and stored energies
 _ENGINE_FIELDS = ("overlap",)
 _LEDGER_FIELDS = ("applied_normal_force", "applied_shear_force", "stored_normal", "stored_shear")
+_EMPTY = np.zeros(0)
 
 
 @dataclass
@@ -104,7 +105,7 @@ def _remap_last_contacts(contact_set: _ContactSet, keys: np.ndarray) -> None:
     """After a rebuild, point the last step's contacts (``sim.contacts``) at their new candidate rows."""
     if len(contact_set.active):
         old_keys = contact_set.keys[contact_set.active]
-        order = np.argsort(keys, kind="stable")
+        order = np.arange(len(keys)) if is_ascending(keys) else np.argsort(keys, kind="stable")
         position = np.clip(np.searchsorted(keys[order], old_keys), 0, max(len(keys) - 1, 0))
         found = (keys[order][position] == old_keys) if len(keys) else np.zeros(len(old_keys), dtype=bool)
         contact_set.active = order[position[found]]
@@ -140,6 +141,11 @@ class Simulation:
     max_self_weight_overlap : pre-flight limit on m g / K_n as a fraction of the radius, default
         0.05 (the printed Table 1 stiffness gives about 40 and is refused).
     recorders : observers called every k steps (:class:`~pydem_edu.recorders.Recorder`).
+    kernel : how the contact forces are computed: ``"numpy"`` (the reference text, whole-array
+        NumPy passes), ``"compiled"`` (one Numba-compiled loop over the contacts with the laws'
+        one-contact twins, :mod:`pydem_edu.contacts.compiled`; same results to rounding, several
+        times faster), or ``"auto"`` (default: compiled when every law of both models has a
+        twin, else NumPy).  The chosen one is ``sim.kernel``.
     """
 
     def __init__(
@@ -159,6 +165,7 @@ class Simulation:
         initial_overlap_tolerance: float = 0.01,
         max_self_weight_overlap: float = 0.05,
         recorders: Sequence[Recorder] = (),
+        kernel: str = "auto",
     ) -> None:
         bodies = list(bodies)
         if not bodies:
@@ -190,6 +197,7 @@ class Simulation:
         self.max_self_weight_overlap = require_positive("max_self_weight_overlap", max_self_weight_overlap)
         dt_safety = require_in_range("dt_safety", dt_safety, 0.0, 1.0, low_inclusive=False)
         self.recorders = list(recorders)
+        self.kernel = self._choose_kernel(kernel)
 
         self.bodies, self.discs, self.bonds, bond_laws = assemble(bodies)
         self._bond_laws: list[Bond] = [law or self.particle_model.bond for law in bond_laws]
@@ -439,10 +447,12 @@ class Simulation:
             (self._pairs, candidates.disc_a, candidates.disc_b, False),
             (self._wall_contacts, candidates.wall_disc, candidates.wall, True),
         ):
-            if is_wall:
+            if is_wall:  # already in key order (by disc, then wall)
                 keys = first.astype(np.int64) * len(self._wall_arrays) + second
-            else:
+            else:  # sorted by key: the history carry-over needs no sort, and gathers run in memory order
                 keys = pair_keys(first, second, n)
+                order = np.argsort(keys)
+                keys, first, second = keys[order], first[order], second[order]
             contact_set.history.remap(keys)
             _remap_last_contacts(contact_set, keys)
             contact_set.first, contact_set.second = first, second
@@ -491,23 +501,57 @@ class Simulation:
                 )
 
     # ------------------------------------------------------------------ forces
+    def _choose_kernel(self, kernel: str) -> str:
+        if kernel not in ("auto", "numpy", "compiled"):
+            raise ValueError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
+        if kernel == "numpy":
+            return "numpy"
+        try:
+            from pydem_edu.contacts import compiled
+        except ImportError as error:  # numba missing or broken
+            if kernel == "compiled":
+                raise ImportError(f"kernel='compiled' needs Numba ({error}); use kernel='numpy'") from error
+            return "numpy"
+        codes = {}
+        for name, model in (("particle_model", self.particle_model), ("wall_model", self.wall_model)):
+            codes[name] = compiled.law_codes(model.normal, model.tangential)
+            if codes[name] is None and kernel == "compiled":
+                raise ValueError(
+                    f"kernel='compiled': {name} = {model!r} has a law without a compiled twin "
+                    "(scalar_twin() returns None); use kernel='numpy' or 'auto'")
+        if any(c is None for c in codes.values()):
+            return "numpy"
+        self._law_codes = codes
+        return "compiled"
+
     def _compute_forces(self, state: BodyArrays) -> tuple[np.ndarray, np.ndarray]:
         x, y = self._disc_coordinates()
         if self._neighbours.needs_rebuild(x, y):
             self._rebuild(np.column_stack([x, y]))
         arm_x, arm_y = self._disc_arms()
-        pieces = [
-            self._contact_forces(self._pairs, x, y, arm_x, arm_y, is_wall=False),
-            self._contact_forces(self._wall_contacts, x, y, arm_x, arm_y, is_wall=True),
-        ]
-        if len(self.bonds):
-            pieces.append(self._bond_forces(x, y, arm_x, arm_y))
-        bodies = np.concatenate([p[0] for p in pieces])
         n = len(state)
-        force = np.empty((n, 2))
-        force[:, 0] = np.bincount(bodies, weights=np.concatenate([p[1] for p in pieces]), minlength=n)
-        force[:, 1] = np.bincount(bodies, weights=np.concatenate([p[2] for p in pieces]), minlength=n)
-        moment = np.bincount(bodies, weights=np.concatenate([p[3] for p in pieces]), minlength=n).astype(float)
+        if self.kernel == "compiled":
+            force = np.zeros((n, 2))
+            moment = np.zeros(n)
+            self._compiled_contact_forces(self._pairs, x, y, arm_x, arm_y, False, force, moment)
+            self._compiled_contact_forces(self._wall_contacts, x, y, arm_x, arm_y, True, force, moment)
+            if len(self.bonds):
+                bodies, f_x, f_y, m = self._bond_forces(x, y, arm_x, arm_y)
+                force[:, 0] += np.bincount(bodies, weights=f_x, minlength=n)
+                force[:, 1] += np.bincount(bodies, weights=f_y, minlength=n)
+                moment += np.bincount(bodies, weights=m, minlength=n)
+        else:
+            pieces = [
+                self._contact_forces(self._pairs, x, y, arm_x, arm_y, is_wall=False),
+                self._contact_forces(self._wall_contacts, x, y, arm_x, arm_y, is_wall=True),
+            ]
+            if len(self.bonds):
+                pieces.append(self._bond_forces(x, y, arm_x, arm_y))
+            bodies = np.concatenate([p[0] for p in pieces])
+            force = np.empty((n, 2))
+            force[:, 0] = np.bincount(bodies, weights=np.concatenate([p[1] for p in pieces]), minlength=n)
+            force[:, 1] = np.bincount(bodies, weights=np.concatenate([p[2] for p in pieces]), minlength=n)
+            moment = np.bincount(bodies, weights=np.concatenate([p[3] for p in pieces]), minlength=n).astype(float)
         force += state.mass[:, None] * self._gravity_on_mobile
         if self.track_energy:
             mobile = ~state.fixed
@@ -589,7 +633,7 @@ class Simulation:
         if g.signed_overlap is not None:
             # keep the gap (< 0) of every candidate: the ledger's work in the step a contact
             # closes then uses the true displacement
-            history.data["overlap"] = g.signed_overlap
+            history.set("overlap", g.signed_overlap)
         contact_set.active = rows
         contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
                             "normal_x": n_x, "normal_y": n_y,
@@ -604,6 +648,47 @@ class Simulation:
         moment_b = b_y * f_x - b_x * f_y
         return (np.concatenate([body_a, body_b]), np.concatenate([f_x, -f_x]),
                 np.concatenate([f_y, -f_y]), np.concatenate([moment_a, moment_b]))
+
+    def _compiled_contact_forces(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray,
+                                 arm_x: np.ndarray | None, arm_y: np.ndarray | None, is_wall: bool,
+                                 force: np.ndarray, moment: np.ndarray) -> None:
+        """:meth:`_contact_forces` through the compiled loop; adds to ``force`` and ``moment`` in place."""
+        from pydem_edu.contacts import compiled
+
+        track = self.track_energy
+        if is_wall:
+            w = self._wall_arrays
+            rows, overlap, n_x, n_y, signed = compiled.disc_walls(
+                x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
+                w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, track)
+        else:
+            rows, overlap, n_x, n_y, signed = compiled.disc_pairs(
+                x, y, contact_set.first, contact_set.second, contact_set.radius_sum, track)
+        history = contact_set.history
+        model = contact_set.model
+        normal_code, (p0, p1), tangential_code, q0 = self._law_codes["wall_model" if is_wall else "particle_model"]
+        (new, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
+         worst) = compiled.contact_forces(
+            is_wall, rows, overlap, n_x, n_y, signed,
+            contact_set.first, contact_set.second, contact_set.body_first, contact_set.body_second,
+            contact_set.radius_first, contact_set.radius_sum, contact_set.smaller_radius,
+            contact_set.kn, contact_set.ks, contact_set.tan_friction, contact_set.effective_mass,
+            x, y, _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
+            self.bodies.velocity, self.bodies.angular_velocity,
+            history.values, len(model.normal.history_fields), len(model.tangential.history_fields), track,
+            normal_code, p0, p1, tangential_code, q0,
+            self.dt, self._increment_dt, self.max_overlap_fraction, force, moment)
+        if worst >= 0:
+            self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y), is_wall)
+        history.values = new
+        if track:
+            stored_n_old, stored_s_old = contact_set.stored
+            self.energy.dissipated_normal += work_n - (stored_n - stored_n_old)
+            self.energy.dissipated_friction += work_s - (stored_s - stored_s_old)
+            contact_set.stored = (stored_n, stored_s)
+        contact_set.active = rows
+        contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
+                            "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
 
     def _overlap_error(self, contact_set: _ContactSet, g: ContactGeometry, is_wall: bool) -> None:
         ratio = g.overlap / contact_set.smaller_radius[g.rows]

@@ -7,6 +7,10 @@ folder runs the same problem between our repeats, and the ratio of medians is pr
 
     pydem-edu bench                       # N = 900, 3600, 14400; 20000 steps; 3 repeats
     pydem-edu bench --sizes 60 --lammps   # N = 3600 only, with LAMMPS beside it
+    pydem-edu bench --kernel numpy,compiled --sizes 60   # both contact kernels in one run
+
+The compiled kernel is compiled (or loaded from Numba's cache) on a tiny collapse before the
+timed one, so compilation is not in the figure.
 """
 
 from __future__ import annotations
@@ -23,11 +27,12 @@ from pathlib import Path
 SINGLE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")}
 
 
-def measure_once(side: int, steps: int, track_energy: bool = False) -> dict[str, float]:
+def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str = "auto") -> dict[str, float]:
     """Build and run the collapse in this process; loop seconds and peak RSS [MiB]."""
     from pydem_edu.scenarios.column_collapse import column_collapse
 
-    sim = column_collapse(side, side, track_energy=track_energy)
+    column_collapse(2, 2, track_energy=track_energy, kernel=kernel).run(steps=2)  # compile outside the timing
+    sim = column_collapse(side, side, track_energy=track_energy, kernel=kernel)
     start = time.perf_counter()
     sim.run(steps=steps)
     loop = time.perf_counter() - start
@@ -36,14 +41,14 @@ def measure_once(side: int, steps: int, track_energy: bool = False) -> dict[str,
         "N": len(sim.bodies), "steps": steps, "loop_s": loop,
         "particle_steps_per_s": len(sim.bodies) * steps / loop, "peak_rss_mib": peak_kib / 1024.0,
         "rebuilds": sim._neighbours.rebuilds, "contacts": len(sim.contacts),
-        "kinetic_energy_J": sim.kinetic_energy(),
+        "kinetic_energy_J": sim.kinetic_energy(), "kernel": sim.kernel,
     }
 
 
-def _child(side: int, steps: int, track_energy: bool) -> dict[str, float]:
-    env = {**os.environ, **SINGLE_THREAD}
+def _child(side: int, steps: int, track_energy: bool, kernel: str) -> dict[str, float]:
+    env = {**os.environ, **SINGLE_THREAD, "NUMBA_NUM_THREADS": "1"}
     code = ("import json, sys; from pydem_edu.benchmarks.throughput import measure_once; "
-            f"print(json.dumps(measure_once({side}, {steps}, {track_energy})))")
+            f"print(json.dumps(measure_once({side}, {steps}, {track_energy}, {kernel!r})))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -71,39 +76,54 @@ def default_lammps_script() -> Path:
 
 
 def run(sizes: list[int], steps: int, repeats: int, lammps: bool, lammps_script: Path | None = None,
-        track_energy: bool = False) -> list[dict[str, float]]:
-    """Measure every size; print one line per measurement and a summary; return the summary rows."""
+        track_energy: bool = False, kernels: tuple[str, ...] = ("auto",)) -> list[dict[str, float]]:
+    """Measure every size and kernel; print one line per measurement and a summary; return the summary rows.
+
+    Repeats are interleaved (kernel 1, kernel 2, LAMMPS, then again), so every side sees the
+    same machine load.
+    """
     script = lammps_script or default_lammps_script()
     rows = []
     for side in sizes:
-        ours, theirs, memory = [], [], []
+        ours: dict[str, list[float]] = {k: [] for k in kernels}
+        memory: dict[str, list[float]] = {k: [] for k in kernels}
+        theirs: list[float] = []
+        names: dict[str, str] = {}
         for k in range(repeats):
-            result = _child(side, steps, track_energy)
-            ours.append(result["particle_steps_per_s"])
-            memory.append(result["peak_rss_mib"])
-            print(f"  pydem-edu N={result['N']} run {k + 1}: {result['particle_steps_per_s']:.4g} particle-steps/s, "
-                  f"loop {result['loop_s']:.2f} s, peak RSS {result['peak_rss_mib']:.0f} MiB, "
-                  f"{result['rebuilds']} rebuilds, {result['contacts']} contacts at the end", flush=True)
+            for kernel in kernels:
+                result = _child(side, steps, track_energy, kernel)
+                names[kernel] = result["kernel"]
+                ours[kernel].append(result["particle_steps_per_s"])
+                memory[kernel].append(result["peak_rss_mib"])
+                print(f"  pydem-edu ({result['kernel']}) N={result['N']} run {k + 1}: "
+                      f"{result['particle_steps_per_s']:.4g} particle-steps/s, loop {result['loop_s']:.2f} s, "
+                      f"peak RSS {result['peak_rss_mib']:.0f} MiB, {result['rebuilds']} rebuilds, "
+                      f"{result['contacts']} contacts at the end", flush=True)
             if lammps:
                 value = _lammps(script, side, steps)
                 if value is not None:
                     theirs.append(value)
                     print(f"  LAMMPS    N={side * side} run {k + 1}: {value:.4g} particle-steps/s", flush=True)
-        row = {"N": side * side, "steps": steps, "pydem_edu": statistics.median(ours),
-               "peak_rss_mib": statistics.median(memory)}
-        if theirs:
-            row["lammps"] = statistics.median(theirs)
-            row["ratio"] = row["pydem_edu"] / row["lammps"]
-        rows.append(row)
+        for kernel in kernels:
+            row = {"N": side * side, "steps": steps, "kernel": names[kernel],
+                   "pydem_edu": statistics.median(ours[kernel]), "peak_rss_mib": statistics.median(memory[kernel])}
+            if theirs:
+                row["lammps"] = statistics.median(theirs)
+                row["ratio"] = row["pydem_edu"] / row["lammps"]
+            rows.append(row)
     print("\nmedians (one core):")
-    print(f"{'N':>7} {'pydem-edu [p-steps/s]':>22} {'us/particle-step':>17} {'peak RSS [MiB]':>15}"
+    print(f"{'N':>7} {'kernel':>9} {'pydem-edu [p-steps/s]':>22} {'us/particle-step':>17} {'peak RSS [MiB]':>15}"
           + (f" {'LAMMPS [p-steps/s]':>19} {'ratio':>6}" if lammps else ""))
     for row in rows:
-        line = (f"{row['N']:>7} {row['pydem_edu']:>22.4g} {1e6 / row['pydem_edu']:>17.3f} {row['peak_rss_mib']:>15.0f}")
+        line = (f"{row['N']:>7} {row['kernel']:>9} {row['pydem_edu']:>22.4g} {1e6 / row['pydem_edu']:>17.3f} "
+                f"{row['peak_rss_mib']:>15.0f}")
         if "lammps" in row:
             line += f" {row['lammps']:>19.4g} {row['ratio']:>6.3f}"
         print(line)
-    if len(rows) > 1:
-        cost = [1.0 / r["pydem_edu"] for r in rows]
-        print(f"cost per particle-step, N={rows[-1]['N']} vs N={rows[0]['N']}: {cost[-1] / cost[0]:.2f}x")
+    for kernel in {row["kernel"] for row in rows}:
+        mine = [r for r in rows if r["kernel"] == kernel]
+        if len(mine) > 1:
+            cost = [1.0 / r["pydem_edu"] for r in mine]
+            print(f"cost per particle-step ({kernel}), N={mine[-1]['N']} vs N={mine[0]['N']}: "
+                  f"{cost[-1] / cost[0]:.2f}x")
     return rows

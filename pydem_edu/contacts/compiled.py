@@ -1,0 +1,298 @@
+"""The compiled twin of the contact stage: narrow phase, kinematics, laws, ledger and reduction in one loop.
+
+The NumPy engine (``Simulation._contact_forces`` with :mod:`pydem_edu.contacts.narrow_phase`)
+is the reference text: each step it makes some forty whole-array passes over the contacts, each
+with its own temporary array and its own call overhead.  This module does the same arithmetic
+in one loop over the contacts, compiled by Numba, with the laws' one-contact twins
+(:meth:`~contact_laws.base.NormalLaw.scalar_twin`) inlined, and adds each contact's force and
+moment to its bodies as it goes.  It is selected with ``Simulation(kernel="compiled")`` (or
+``"auto"``, the default, when every law of the run has a twin); ``tests/test_compiled_kernel.py``
+checks that both paths give the same trajectories and the same energy ledger.
+
+History layout: the engine stacks a contact set's history fields into one (n_fields, n_candidates)
+array in the order of ``_ContactSet.history.fields``: the normal law's field (if it keeps one),
+the tangential law's field (if any), the engine's ``overlap``, then, with the energy ledger, the
+applied normal and shear forces and the stored normal and shear energies.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from contact_laws.coulomb import coulomb_contact
+from contact_laws.frictionless import frictionless_contact
+from contact_laws.hysteretic_cr import hysteretic_cr_contact
+from contact_laws.linear_dashpot import linear_dashpot_contact
+from contact_laws.linear_elastic import linear_elastic_contact
+from contact_laws.walton_braun import walton_braun_contact
+
+# the laws the compiled loop knows, by code (a branch per law inside the loop; Numba compiles
+# each twin once and inlines it)
+NORMAL_TWINS = (linear_elastic_contact, hysteretic_cr_contact, walton_braun_contact, linear_dashpot_contact)
+TANGENTIAL_TWINS = (frictionless_contact, coulomb_contact)
+
+_linear_elastic = njit(cache=True, inline="always")(linear_elastic_contact)
+_hysteretic_cr = njit(cache=True, inline="always")(hysteretic_cr_contact)
+_walton_braun = njit(cache=True, inline="always")(walton_braun_contact)
+_linear_dashpot = njit(cache=True, inline="always")(linear_dashpot_contact)
+_frictionless = njit(cache=True, inline="always")(frictionless_contact)
+_coulomb = njit(cache=True, inline="always")(coulomb_contact)
+
+
+def law_codes(normal_law: object, tangential_law: object) -> tuple[int, tuple[float, float], int, float] | None:
+    """(normal code, its two parameters, tangential code, its parameter), or None without twins."""
+    normal = normal_law.scalar_twin()
+    tangential = tangential_law.scalar_twin()
+    if normal is None or tangential is None:
+        return None
+    if normal[0] not in NORMAL_TWINS or tangential[0] not in TANGENTIAL_TWINS:
+        return None  # a third-party twin: the loop has no branch for it
+    if len(normal_law.history_fields) > 1 or len(tangential_law.history_fields) > 1:
+        return None
+    p0, p1 = (float(v) for v in normal[1])
+    return NORMAL_TWINS.index(normal[0]), (p0, p1), TANGENTIAL_TWINS.index(tangential[0]), float(tangential[1][0])
+
+
+@njit(cache=True)
+def _normal(code, p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h):
+    if code == 0:
+        return _linear_elastic(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+    if code == 1:
+        return _hysteretic_cr(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+    if code == 2:
+        return _walton_braun(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+    return _linear_dashpot(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+
+
+@njit(cache=True)
+def _tangential(code, p0, shear_increment, ks, tan_friction, normal_force, h):
+    if code == 0:
+        return _frictionless(p0, shear_increment, ks, tan_friction, normal_force, h)
+    return _coulomb(p0, shear_increment, ks, tan_friction, normal_force, h)
+
+
+@njit(cache=True)
+def disc_pairs(x, y, first, second, radius_sum, signed):
+    """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_pairs`: (rows, overlap, n_x, n_y, signed overlap)."""
+    n = first.shape[0]
+    rows = np.empty(n, dtype=np.int64)
+    overlap = np.empty(n)
+    normal_x = np.empty(n)
+    normal_y = np.empty(n)
+    signed_overlap = np.empty(n if signed else 0)
+    count = 0
+    for i in range(n):
+        dx = x[first[i]] - x[second[i]]
+        dy = y[first[i]] - y[second[i]]
+        d2 = dx * dx + dy * dy
+        r = radius_sum[i]
+        if signed:
+            signed_overlap[i] = r - math.sqrt(d2)
+        if d2 < r * r:
+            distance = math.sqrt(d2)
+            safe = distance if distance > 0.0 else 1.0
+            rows[count] = i
+            overlap[count] = r - distance
+            normal_x[count] = dx / safe
+            normal_y[count] = dy / safe
+            count += 1
+    return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], signed_overlap
+
+
+@njit(cache=True)
+def wall_distance(px, py, kind, p0x, p0y, p1x, p1y, angle0, span, cap0, cap1, side, open_ends):
+    """Compiled :meth:`~pydem_edu.walls.WallArrays.distance` for one point and one wall: (distance, n_x, n_y)."""
+    if kind == 0:  # segment from p0 to p1
+        dx = p1x - p0x
+        dy = p1y - p0y
+        s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
+        open_end = ((s < 0.0 and not cap0) or (s > 1.0 and not cap1)) and open_ends
+        t = min(max(s, 0.0), 1.0)
+        ox = px - (p0x + t * dx)
+        oy = py - (p0y + t * dy)
+        distance = math.hypot(ox, oy)
+        safe = distance if distance > 0.0 else 1.0
+        n_x = ox / safe
+        n_y = oy / safe
+        if open_end:
+            distance = np.inf
+        if side != 0.0:  # one-sided: signed distance along the free side's normal
+            length = math.hypot(dx, dy)
+            free_x = side * -dy / length
+            free_y = side * dx / length
+            signed = (px - p0x) * free_x + (py - p0y) * free_y
+            beyond = max(max(-s, s - 1.0), 0.0) * length
+            open_end_near = (not cap0) if s < 0.0 else (not cap1)
+            if beyond == 0.0 or (signed < 0.0 and beyond <= -signed and open_end_near):
+                return signed, free_x, free_y
+        return distance, n_x, n_y
+    # arc: centre p0, radius p1x, from angle0 over span [rad]
+    radius = p1x
+    rx = px - p0x
+    ry = py - p0y
+    rho = math.hypot(rx, ry)
+    relative = (math.atan2(ry, rx) - angle0) % (2.0 * np.pi)
+    within = relative <= span
+    if within:
+        scale = radius / (rho if rho > 0.0 else 1.0)
+        cx = p0x + rx * scale
+        cy = p0y + ry * scale
+        nearer0 = True
+    else:
+        a1 = angle0 + span
+        e0x = p0x + radius * math.cos(angle0)
+        e0y = p0y + radius * math.sin(angle0)
+        e1x = p0x + radius * math.cos(a1)
+        e1y = p0y + radius * math.sin(a1)
+        nearer0 = (px - e0x) ** 2 + (py - e0y) ** 2 <= (px - e1x) ** 2 + (py - e1y) ** 2
+        cx = e0x if nearer0 else e1x
+        cy = e0y if nearer0 else e1y
+    open_end = (not within) and ((not cap0) if nearer0 else (not cap1)) and open_ends
+    ox = px - cx
+    oy = py - cy
+    distance = math.hypot(ox, oy)
+    safe = distance if distance > 0.0 else 1.0
+    if side != 0.0 and within and rho > 0.0:  # inside free (+1): distance R - rho, normal to the centre
+        return side * (radius - rho), -side * rx / rho, -side * ry / rho
+    return (np.inf if open_end else distance), ox / safe, oy / safe
+
+
+@njit(cache=True)
+def disc_walls(x, y, disc, wall, radius, kind, p0, p1, angle0, span, caps, side, signed):
+    """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_walls`: (rows, overlap, n_x, n_y, signed overlap)."""
+    n = disc.shape[0]
+    rows = np.empty(n, dtype=np.int64)
+    overlap = np.empty(n)
+    normal_x = np.empty(n)
+    normal_y = np.empty(n)
+    signed_overlap = np.empty(n if signed else 0)
+    count = 0
+    for i in range(n):
+        w = wall[i]
+        distance, n_x, n_y = wall_distance(x[disc[i]], y[disc[i]], kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1],
+                                           angle0[w], span[w], caps[w, 0], caps[w, 1], side[w], True)
+        u = radius[i] - distance
+        if signed:
+            signed_overlap[i] = u if math.isfinite(u) else 0.0
+        if u > 0.0:
+            rows[count] = i
+            overlap[count] = u
+            normal_x[count] = n_x
+            normal_y[count] = n_y
+            count += 1
+    return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], signed_overlap
+
+
+@njit(cache=True)
+def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
+                   first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
+                   kn, ks, tan_friction, effective_mass,
+                   x, y, arm_x, arm_y, velocity, omega,
+                   history, normal_fields, tangential_fields, track_energy,
+                   normal_code, normal_p0, normal_p1, tangential_code, tangential_p0,
+                   dt, increment_dt, max_overlap_fraction, force, moment):
+    """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
+
+    Same arithmetic as ``Simulation._contact_forces`` (see there for the equations).  Returns
+    (new history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
+    normal energy, stored shear energy, index of the worst overlap past max_overlap_fraction or -1).
+    """
+    n_contacts = rows.shape[0]
+    n_fields, n_candidates = history.shape
+    new_history = np.zeros((n_fields, n_candidates))
+    i_overlap = normal_fields + tangential_fields
+    has_arms = arm_x.shape[0] > 0
+    normal_force = np.empty(n_contacts)
+    shear_force = np.empty(n_contacts)
+    point_x = np.empty(n_contacts)
+    point_y = np.empty(n_contacts)
+    work_shear = 0.0
+    stored_normal_sum = 0.0
+    stored_shear_sum = 0.0
+    worst = -1
+    worst_ratio = max_overlap_fraction
+    for k in range(n_contacts):
+        row = rows[k]
+        u = overlap[k]
+        n_x = normal_x[k]
+        n_y = normal_y[k]
+        disc_a = first[row]
+        a = body_first[row]
+        reach_a = radius_first[row] - 0.5 * u
+        # arms (centre of mass -> contact point) and relative velocity at the contact point
+        a_x = -n_x * reach_a
+        a_y = -n_y * reach_a
+        if has_arms:
+            a_x += arm_x[disc_a]
+            a_y += arm_y[disc_a]
+        v_x = velocity[a, 0] - omega[a] * a_y
+        v_y = velocity[a, 1] + omega[a] * a_x
+        b = -1
+        b_x = 0.0
+        b_y = 0.0
+        if not is_wall:
+            b = body_second[row]
+            reach_b = radius_sum[row] - radius_first[row] - 0.5 * u
+            b_x = n_x * reach_b
+            b_y = n_y * reach_b
+            if has_arms:
+                b_x += arm_x[second[row]]
+                b_y += arm_y[second[row]]
+            v_x -= velocity[b, 0] - omega[b] * b_y
+            v_y -= velocity[b, 1] + omega[b] * b_x
+        # the batch of eqs 4-9 for this contact
+        overlap_increment = u - max(history[i_overlap, row], 0.0)
+        normal_rate = -(v_x * n_x + v_y * n_y)
+        shear_increment = (n_x * v_y - n_y * v_x) * increment_dt
+        h_normal = history[0, row] if normal_fields else 0.0
+        h_tangential = history[normal_fields, row] if tangential_fields else 0.0
+        f_n, h_normal, stored_n = _normal(normal_code, normal_p0, normal_p1, u, overlap_increment, normal_rate,
+                                          kn[row], effective_mass[row], dt, h_normal)
+        f_s, h_tangential, stored_s = _tangential(tangential_code, tangential_p0, shear_increment, ks[row],
+                                                  tan_friction[row], f_n, h_tangential)
+        ratio = u / smaller_radius[row]
+        if ratio > worst_ratio:
+            worst_ratio = ratio
+            worst = k
+        if normal_fields:
+            new_history[0, row] = h_normal
+        if tangential_fields:
+            new_history[normal_fields, row] = h_tangential
+        new_history[i_overlap, row] = u
+        if track_energy:
+            work_shear -= 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
+            new_history[i_overlap + 1, row] = f_n
+            new_history[i_overlap + 2, row] = f_s
+            new_history[i_overlap + 3, row] = stored_n
+            new_history[i_overlap + 4, row] = stored_s
+            stored_normal_sum += stored_n
+            stored_shear_sum += stored_s
+        normal_force[k] = f_n
+        shear_force[k] = f_s
+        point_x[k] = x[disc_a] - n_x * reach_a
+        point_y[k] = y[disc_a] - n_y * reach_a
+        # reduce onto the bodies (Newton's third law for the second body)
+        f_x = f_n * n_x - f_s * n_y
+        f_y = f_n * n_y + f_s * n_x
+        force[a, 0] += f_x
+        force[a, 1] += f_y
+        moment[a] += a_x * f_y - a_y * f_x
+        if b >= 0:
+            force[b, 0] -= f_x
+            force[b, 1] -= f_y
+            moment[b] += b_y * f_x - b_x * f_y
+    work_normal = 0.0
+    if track_energy:
+        # normal work over every candidate that was or is in contact (opened contacts included)
+        for i in range(n_candidates):
+            old = history[i_overlap + 1, i]
+            new = new_history[i_overlap + 1, i]
+            if old != 0.0 or new != 0.0:
+                work_normal += 0.5 * (old + new) * (signed_overlap[i] - history[i_overlap, i])
+        for i in range(n_candidates):
+            new_history[i_overlap, i] = signed_overlap[i]
+    return (new_history, normal_force, shear_force, point_x, point_y, work_normal, work_shear,
+            stored_normal_sum, stored_shear_sum, worst)

@@ -1,0 +1,164 @@
+"""The compiled contact kernel computes what the NumPy reference computes.
+
+Same scene, both kernels: the trajectories, the contact arrays and the energy ledger agree to
+rounding over a few hundred steps (both paths do the same floating-point operations per contact;
+only the order of the force sums onto bodies differs, a relative 1e-16 per step that a dense
+granular scene amplifies only slowly).  The one-contact twins of the laws and of the wall
+distance are checked against their array versions on random inputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
+from contact_laws.base import ContactBatch, NormalLaw
+from pydem_edu import Arc, CundallLocalDamping, Segment, Simulation, VelocityVerlet
+from pydem_edu.contacts import compiled
+from pydem_edu.scenarios.column_collapse import column_collapse
+from pydem_edu.walls import WallArrays
+
+from .helpers import BED, mixed_bodies
+
+
+def _mixed_scene(kernel: str, particle_model: ContactModel, wall_model: ContactModel, **options) -> Simulation:
+    """49 discs, clumps and clusters dropped (g = 40 m/s^2) into a bowl: a one-sided floor and arc, a wall."""
+    rng = np.random.default_rng(7)
+    walls = [Segment((-2.0, -0.6), (9.0, -0.6), BED, side="left"),
+             Arc((3.2, 4.0), 5.5, 200.0, 340.0, BED, side="inside"),
+             Segment((-0.8, -2.0), (-0.8, 9.0), BED)]
+    return Simulation(mixed_bodies(rng, n_side=7, spacing=1.08, speed=0.5), walls, particle_model=particle_model,
+                      wall_model=wall_model, gravity=(0.0, -40.0), kernel=kernel, **options)
+
+
+# scene -> (builder, steps): long enough for tens of particle and wall contacts, short enough
+# that rounding differences have not grown past 1e-10 m (measured: 1e-12 m at these step counts)
+SCENES = {
+    "column, dashpot + Coulomb, ledger": (
+        lambda kernel: column_collapse(12, 12, track_energy=True, kernel=kernel), 1200),
+    "column, Verlet, no ledger": (
+        lambda kernel: column_collapse(10, 10, integrator=VelocityVerlet(), kernel=kernel), 1200),
+    "mixed bodies, hysteretic CR + Walton-Braun walls": (lambda kernel: _mixed_scene(
+        kernel, ContactModel(HystereticCR(CR=0.3), Coulomb()), ContactModel(WaltonBraun(CR=0.6), Coulomb(Rs=50.0)),
+        damping=CundallLocalDamping(0.1)), 2100),
+    "mixed bodies, elastic frictionless": (lambda kernel: _mixed_scene(
+        kernel, ContactModel(LinearElastic(), Frictionless()), ContactModel(LinearElastic(), Frictionless())), 2100),
+}
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_compiled_kernel_follows_the_numpy_reference(scene):
+    build, steps = SCENES[scene]
+    reference, fast = build("numpy"), build("compiled")
+    assert (reference.kernel, fast.kernel) == ("numpy", "compiled")
+    reference.run(steps=steps)
+    fast.run(steps=steps)
+    scale = float(np.max(np.abs(reference.bodies.position)))
+    np.testing.assert_allclose(fast.bodies.position, reference.bodies.position, rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(fast.bodies.velocity, reference.bodies.velocity, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(fast.bodies.angular_velocity, reference.bodies.angular_velocity, rtol=0, atol=1e-8)
+    a, b = reference.contacts, fast.contacts
+    assert len(a) == len(b) >= 10
+    assert np.sum(a.is_wall) >= 2
+    for name in ("body_a", "body_b", "wall", "disc_a", "disc_b"):
+        order_a = np.lexsort((a.disc_b, a.wall, a.disc_a))
+        order_b = np.lexsort((b.disc_b, b.wall, b.disc_a))
+        np.testing.assert_array_equal(getattr(b, name)[order_b], getattr(a, name)[order_a])
+    for name in ("overlap", "normal_force", "shear_force", "normal", "point"):
+        expected = getattr(a, name)[order_a]
+        np.testing.assert_allclose(getattr(b, name)[order_b], expected, rtol=1e-7,
+                                   atol=1e-9 * float(np.max(np.abs(expected))))
+    if reference.track_energy:
+        for field in ("kinetic", "gravitational", "strain_normal", "strain_shear", "dissipated_normal",
+                      "dissipated_friction", "dissipated_damping"):
+            assert getattr(fast.energy, field) == pytest.approx(getattr(reference.energy, field), rel=1e-8, abs=1e-6)
+
+
+def test_compiled_kernel_is_chosen_only_when_every_law_has_a_twin():
+    class Stiffening(NormalLaw):
+        """A third-party law with no one-contact twin."""
+
+        def normal_force(self, batch, history):
+            return batch.kn * np.maximum(batch.overlap, 0.0) * 1.1, history
+
+        def stored_energy(self, batch, normal_force, history):
+            return 0.5 * normal_force**2 / (1.1 * batch.kn)
+
+    assert column_collapse(3, 3).kernel == "compiled"
+    odd = ContactModel(Stiffening(), Coulomb())
+    assert column_collapse(3, 3, model=odd).kernel == "numpy"
+    with pytest.raises(ValueError, match=r"particle_model.*Stiffening.*compiled twin"):
+        column_collapse(3, 3, model=odd, kernel="compiled")
+    with pytest.raises(ValueError, match="kernel = 'fast' is not one of"):
+        column_collapse(3, 3, kernel="fast")
+
+
+finite = st.floats(-1e3, 1e3, allow_nan=False)
+positive = st.floats(1e-3, 1e3, allow_nan=False)
+
+
+@given(overlap=st.floats(-1e-3, 1e-2), increment=st.floats(-1e-3, 1e-3), rate=st.floats(-5.0, 5.0),
+       kn=st.floats(1e5, 1e9), mass=positive, history=st.floats(0.0, 1e6), cr=st.floats(0.05, 1.0))
+def test_normal_twins_compute_what_the_array_laws_compute(overlap, increment, rate, kn, mass, history, cr):
+    batch = ContactBatch(np.array([overlap]), np.array([increment]), np.array([rate]), np.array([0.0]),
+                         np.array([kn]), np.array([kn]), np.array([0.5]), np.array([mass]), 1e-5)
+    for law, field in ((HystereticCR(CR=cr), "force"), (WaltonBraun(CR=cr), "max_overlap"),
+                       (LinearDashpot(e=cr), None), (LinearElastic(), None)):
+        if isinstance(law, WaltonBraun):
+            history_value = abs(history) * 1e-8 + max(overlap, 0.0)  # U_max >= U_n
+        else:
+            history_value = history
+        arrays = {field: np.array([history_value])} if field else {}
+        force, new = law.normal_force(batch, arrays)
+        stored = law.stored_energy(batch, force, new)
+        twin, params = law.scalar_twin()
+        f, h, e = twin(*params, overlap, increment, rate, kn, mass, 1e-5, history_value if field else 0.0)
+        assert f == pytest.approx(float(force[0]), rel=1e-12, abs=1e-9), law
+        assert e == pytest.approx(float(stored[0]), rel=1e-12, abs=1e-12), law
+        if field:
+            assert h == pytest.approx(float(new[field][0]), rel=1e-12, abs=1e-15), law
+
+
+@given(increment=st.floats(-1e-3, 1e-3), ks=st.floats(1e5, 1e9), tan=st.floats(0.0, 2.0),
+       normal_force=st.floats(-1e3, 1e6), before=st.floats(-1e6, 1e6), rs=st.floats(0.0, 1e4))
+def test_tangential_twins_compute_what_the_array_laws_compute(increment, ks, tan, normal_force, before, rs):
+    batch = ContactBatch(np.array([1e-3]), np.array([0.0]), np.array([0.0]), np.array([increment]),
+                         np.array([ks]), np.array([ks]), np.array([tan]), np.array([1.0]), 1e-5)
+    for law in (Coulomb(Rs=rs), Frictionless()):
+        arrays = {"shear_force": np.array([before])} if law.history_fields else {}
+        force, new = law.shear_force(batch, np.array([normal_force]), arrays)
+        stored = law.stored_energy(batch, force, new)
+        twin, params = law.scalar_twin()
+        f, h, e = twin(*params, increment, ks, tan, normal_force, before if law.history_fields else 0.0)
+        assert f == pytest.approx(float(force[0]), rel=1e-12, abs=1e-9), law
+        assert e == pytest.approx(float(stored[0]), rel=1e-12, abs=1e-12), law
+        if law.history_fields:
+            assert h == pytest.approx(float(new["shear_force"][0]), rel=1e-12, abs=1e-9), law
+
+
+WALLS = [Segment((0.0, 0.0), (4.0, 1.0), BED), Segment((0.0, 0.0), (4.0, 1.0), BED, side="left", end_caps=(False, True)),
+         Segment((4.0, 1.0), (6.0, -1.0), BED, side="right", end_caps=(True, False)),
+         Arc((1.0, 2.0), 2.5, 190.0, 350.0, BED), Arc((1.0, 2.0), 2.5, 190.0, 350.0, BED, side="inside"),
+         Arc((-3.0, 0.0), 1.5, -60.0, 60.0, BED, side="outside", end_caps=(True, True))]
+
+
+@given(x=st.floats(-6.0, 8.0), y=st.floats(-4.0, 5.0), open_ends=st.booleans())
+def test_wall_distance_twin_matches_wall_arrays(x, y, open_ends):
+    walls = WallArrays.from_walls(WALLS)
+    index = np.arange(len(WALLS))
+    distance, normal = walls.distance(np.tile([x, y], (len(WALLS), 1)), index, open_ends=open_ends)
+    for k in index:
+        d, n_x, n_y = compiled.wall_distance(x, y, walls.kind[k], walls.p0[k, 0], walls.p0[k, 1], walls.p1[k, 0],
+                                             walls.p1[k, 1], walls.angle0[k], walls.span[k], walls.caps[k, 0],
+                                             walls.caps[k, 1], walls.side[k], open_ends)
+        if math.isinf(distance[k]):
+            assert math.isinf(d), (k, x, y)
+            continue
+        assert d == pytest.approx(distance[k], abs=1e-12), (k, x, y)
+        if abs(distance[k]) > 1e-9:
+            assert (n_x, n_y) == pytest.approx(tuple(normal[k]), abs=1e-9), (k, x, y)
