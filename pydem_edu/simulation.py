@@ -412,15 +412,20 @@ class Simulation:
 
     def _disc_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
         """x and y [m] of every disc centre (1-D arrays)."""
+        x, y, _, _ = self._disc_coordinates_and_arms()
+        return x, y
+
+    def _disc_coordinates_and_arms(self):
+        """(x, y, arm_x, arm_y): disc centres [m] and their arms from the body's centre (None if all zero)."""
         position = self.bodies.position
-        if self._one_disc_per_body:
-            return position[:, 0], position[:, 1]
+        if self._one_disc_per_body and not self._has_offsets:
+            return position[:, 0], position[:, 1], None, None
         body = self.discs.body
         x, y = position[body, 0], position[body, 1]
-        if self._has_offsets:
-            arm_x, arm_y = self._disc_arms()
+        arm_x, arm_y = self._disc_arms()
+        if arm_x is not None:
             x, y = x + arm_x, y + arm_y
-        return x, y
+        return x, y, arm_x, arm_y
 
     def _disc_arms(self) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
         """Disc centres relative to their body's centre of mass, in world axes; (None, None) if all zero."""
@@ -525,10 +530,9 @@ class Simulation:
         return "compiled"
 
     def _compute_forces(self, state: BodyArrays) -> tuple[np.ndarray, np.ndarray]:
-        x, y = self._disc_coordinates()
+        x, y, arm_x, arm_y = self._disc_coordinates_and_arms()
         if self._neighbours.needs_rebuild(x, y):
             self._rebuild(np.column_stack([x, y]))
-        arm_x, arm_y = self._disc_arms()
         n = len(state)
         if self.kernel == "compiled":
             force = np.zeros((n, 2))
