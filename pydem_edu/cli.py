@@ -1,8 +1,10 @@
 """The ``pydem-edu`` command line.
 
-``run`` (a section 3 avalanche: a Table 2 preset or a scenario file), ``scenario`` (print a
-preset as an editable TOML file), ``table2`` (several models side by side with the paper),
-``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
+``run`` (a section 3 avalanche: a Table 2 preset or a scenario file; or a section 4 chute
+experiment exp87, exp97, exp117), ``scenario`` (print a preset as an editable TOML file),
+``table2`` (several models side by side with the paper), ``repose`` (the angle of repose of a lab
+material, or the calibration of phi_m), ``section4`` (the repose tests and the three chutes
+beside the paper), ``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
 """
 
 from __future__ import annotations
@@ -80,10 +82,34 @@ def _load_scenario(name: str, quick: bool):
     return AvalancheScenario.from_preset(name, quick=quick)
 
 
+def _run_chute(args: argparse.Namespace) -> int:
+    from pydem_edu.io import prepare_output_directory
+    from pydem_edu.runs.chute import SECTION4_QUANTITIES, run_chute
+    from pydem_edu.scenarios.chute import ChuteScenario
+
+    scenario = ChuteScenario.from_preset(args.scenario, quick=args.quick)
+    if args.resume:
+        raise ValueError("--resume is for the section 3 avalanches; a chute run is short: run it again")
+    out = prepare_output_directory(args.out, args.overwrite)
+    metrics = run_chute(scenario, out, cache_dir=args.cache, progress=True, vtk=not args.no_vtk,
+                        animation=not args.no_animation)
+    ours, paper = metrics["ours"], metrics["paper"]
+    print(f"{scenario.name} ({metrics['stop_reason']}, {metrics['wall_time_s']['total']:.0f} s wall):")
+    for key in (*SECTION4_QUANTITIES, "asymmetry", "max_airborne_fraction"):
+        value = ours.get(key)
+        text = "-" if value is None else f"{value:.4g}"
+        print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:g})" if key in paper else ""))
+    print(f"outputs in {out}/")
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     from pydem_edu.io import prepare_output_directory
     from pydem_edu.runs.avalanche import run_avalanche
+    from pydem_edu.scenarios.chute import EXPERIMENTS
 
+    if args.scenario in EXPERIMENTS:
+        return _run_chute(args)
     scenario = _load_scenario(args.scenario, args.quick)
     out = Path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
     metrics = run_avalanche(scenario, out, cache_dir=args.cache, progress=True, vtk=not args.no_vtk,
@@ -114,12 +140,53 @@ def _table2(args: argparse.Namespace) -> int:
     return 0
 
 
+def _repose(args: argparse.Namespace) -> int:
+    from pydem_edu.io import prepare_output_directory, write_json
+    from pydem_edu.plot.section4 import repose_figure
+    from pydem_edu.runs.repose import calibrate_friction, repose_study, stderr_log
+    from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
+
+    scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, **(QUICK if args.quick else {}))
+    seeds = tuple(range(args.seeds))
+    out = prepare_output_directory(args.out, args.overwrite)
+    paper = PAPER_REPOSE[args.material]
+    if args.calibrate is not None:
+        result = calibrate_friction(scenario, args.calibrate, seeds=seeds, log=stderr_log)
+        print(f"{args.material}: phi_m = {result['phi_m']:.2f} deg gives {result['angle_deg']:.2f} deg "
+              f"(target {args.calibrate:g}; paper: phi_m = {paper['phi_m']:g} -> {paper['angle_deg']:g} deg)")
+        write_json(out / "calibration.json", result)
+        return 0
+    study = repose_study(scenario, seeds=seeds, log=stderr_log)
+    first = study["runs"][0]
+    repose_figure(first["centres"], first["radii"], first["walls"], first["fit"],
+                  title=f"{args.material}, phi_m = {scenario.friction_deg:g} deg").savefig(out / "repose.png", dpi=110)
+    for run in study["runs"]:
+        for key in ("centres", "radii", "walls"):
+            run.pop(key)
+    write_json(out / "repose.json", study)
+    print(f"{args.material}, phi_m = {scenario.friction_deg:g} deg: repose angle {study['mean_deg']:.2f} "
+          f"+- {study['std_deg']:.2f} deg over {len(seeds)} packings (paper: {paper['angle_deg']:g} deg at "
+          f"phi_m = {paper['phi_m']:g}); figure {out / 'repose.png'}")
+    return 0
+
+
+def _section4(args: argparse.Namespace) -> int:
+    from pydem_edu.runs.section4 import run_section4
+
+    run_section4(Path(args.out), quick=args.quick, workers=args.workers, overwrite=args.overwrite,
+                 seeds=tuple(range(args.seeds)), runs_dir=Path(args.runs_dir) if args.runs_dir else None)
+    print(f"wrote {Path(args.out) / 'section4.md'} and section4.csv")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
 
-    run = commands.add_parser("run", help="run a section 3 avalanche (a Table 2 preset or a scenario .toml) to rest")
-    run.add_argument("scenario", help="model1 ... model15, model8b, or a scenario file (see `pydem-edu scenario`)")
+    run = commands.add_parser("run", help="run a section 3 avalanche (a Table 2 preset or a scenario .toml) or a "
+                              "section 4 chute experiment (exp87, exp97, exp117) to rest")
+    run.add_argument("scenario", help="model1 ... model15, model8b, a scenario file (see `pydem-edu scenario`), "
+                     "or exp87, exp97, exp117")
     run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--quick", action="store_true", help="the reduced version: 9 times fewer, 3 times larger particles")
     run.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
@@ -144,6 +211,26 @@ def build_parser() -> argparse.ArgumentParser:
     table2.add_argument("--overwrite", action="store_true")
     table2.add_argument("--reuse", action="store_true", help="keep the models already finished in RUNS_DIR, run the rest")
     table2.set_defaults(handler=_table2)
+
+    repose = commands.add_parser("repose", help="angle of repose of a lab material (section 4.2), or calibrate phi_m")
+    repose.add_argument("--material", required=True, choices=("vestolen", "glass"))
+    repose.add_argument("--phi-m", type=float, default=None, help="interparticle friction [deg] (default: Table 5)")
+    repose.add_argument("--seeds", type=int, default=3, help="random packings (default 3)")
+    repose.add_argument("--calibrate", type=float, default=None, metavar="ANGLE",
+                        help="find phi_m giving this repose angle [deg] by bisection")
+    repose.add_argument("--quick", action="store_true", help="a smaller heap")
+    repose.add_argument("--out", default="repose", help="output directory (default: ./repose)")
+    repose.add_argument("--overwrite", action="store_true")
+    repose.set_defaults(handler=_repose)
+
+    section4 = commands.add_parser("section4", help="run the repose tests and chutes 87, 97, 117; write section4.md/.csv")
+    section4.add_argument("--out", required=True)
+    section4.add_argument("--quick", action="store_true", help="fewer, larger particles")
+    section4.add_argument("--workers", type=int, default=None, help="parallel processes (default: the number of cores)")
+    section4.add_argument("--seeds", type=int, default=3, help="random packings per repose test (default 3)")
+    section4.add_argument("--runs-dir", default=None, help="where each chute run goes (default: OUT/runs)")
+    section4.add_argument("--overwrite", action="store_true")
+    section4.set_defaults(handler=_section4)
 
     demo = commands.add_parser("demo", help="run a small avalanche to rest and draw it")
     demo.add_argument("--out", default="demo", help="output directory (default: ./demo)")

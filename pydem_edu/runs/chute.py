@@ -1,0 +1,298 @@
+"""Run one section 4 chute experiment to rest and write what a reader of the paper would compare.
+
+``run_chute(scenario, out)``: pack the triangle (REDF), settle behind the gate, release, run
+until at rest without damping, and write into ``out``:
+
+* ``metrics.json`` -- ``runout_m`` (final front position along the run-out from the foot of the
+  curved part, x = 0), ``deposit_length_m``, ``t_flat_s`` (first time the front reaches x = 0),
+  ``t_rest_s``, the deposit's shape (``asymmetry``: skewness of the deposit's mass along x,
+  ``peak_x_m``: where it is thickest), ``flowing_airborne_fraction`` (the share of particles
+  touching nothing, averaged from t_flat to t_rest: the ejected particles of experiment 97) and
+  ``max_airborne_fraction``, the paper's numbers where the text gives them, the energy ledger and
+  the wall times.  SI units, angles in degrees.
+* ``timeseries.csv`` -- every ``sample_interval``: front, rear, speeds, airborne fraction, energies.
+* ``final_state.npz``; ``vtk/`` (ParaView series); ``chute.png`` (Figures 9, 11, 12: the mass at
+  successive travel times), ``edges.png`` (Figure 10: leading and trailing edges against time);
+  ``animation.gif`` or ``.mp4``.
+
+Front and rear: the section 3 gap rules (40 and 7.5 mean particle diameters) on the x of the
+particles' centres (Figure 10 plots positions along the chute's horizontal axis).
+At rest (docs/section4.md): over the last ``rest_window`` s, the median particle speed has stayed
+below ``rest_speed`` and the deposit's centre has moved less than one mean diameter.  ``t_rest_s``
+is the first sample time from which the median speed stays below ``rest_speed`` to the end.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import sys
+import time as wallclock
+from pathlib import Path
+
+import numpy as np
+
+from pydem_edu.damping import CundallLocalDamping, NoDamping
+from pydem_edu.io.files import write_csv, write_json
+from pydem_edu.measure.deposit import gap_rule_extent
+from pydem_edu.measure.flow import particle_view
+from pydem_edu.packing.redf import Packing, redf_pack
+from pydem_edu.progress import ProgressBar
+from pydem_edu.scenarios.chute import ChuteScenario
+from pydem_edu.simulation import Simulation
+
+#: the quantities of docs/results/section4.csv for a chute case
+SECTION4_QUANTITIES = ("runout_m", "deposit_length_m", "t_flat_s", "t_rest_s")
+
+
+def _log(message: str) -> None:
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()
+
+
+def pack_chute(scenario: ChuteScenario, cache_dir: str | Path | None = None) -> Packing:
+    """REDF packing of the scenario's triangle, reused from ``cache_dir`` when it holds one with the same inputs."""
+    keys = ("material", "particle_count", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
+            "arc_radius", "gate_distance")
+    key = hashlib.sha1(json.dumps({k: getattr(scenario, k) for k in keys}, sort_keys=True).encode()).hexdigest()[:12]
+    path = Path(cache_dir) / f"chute-{scenario.material}-{key}.npz" if cache_dir else None
+    if path is not None and path.exists():
+        return Packing.load(path)
+    packing = redf_pack(scenario.mass_triangle(), scenario.shape, scenario.particle, porosity=scenario.porosity,
+                        dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
+                        wall_material=scenario.lining)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        packing.save(path)
+    return packing
+
+
+def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, list[int]]:
+    """The packed mass on the chute with the gate and lid in place; returns (simulation, gate wall indices)."""
+    particle_model, bed_model = scenario.contact_models()
+    profile = scenario.profile()
+    gate = scenario.gate_walls()
+    sim = Simulation(packing.make_bodies(scenario.particle), profile + gate, particle_model=particle_model,
+                     wall_model=bed_model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
+                     max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety)
+    return sim, list(range(len(profile), len(profile) + len(gate)))
+
+
+def _rms_speed(sim: Simulation) -> float:
+    mass = float(np.sum(sim.bodies.mass[~sim.bodies.fixed]))
+    return float(np.sqrt(2.0 * sim.kinetic_energy() / mass))
+
+
+class _Record:
+    def __init__(self, release_time: float, mean_diameter: float) -> None:
+        self.release_time = release_time
+        self.mean_diameter = mean_diameter
+        self.series: dict[str, list[float]] = {}
+        self.frames: dict[str, list] = {"time": [], "centres": [], "velocities": []}
+        self.stop_reason = ""
+
+
+def _sample(sim: Simulation, record: _Record) -> None:
+    view = particle_view(sim)
+    x = view.position[:, 0]
+    x_rear = gap_rule_extent(x, 7.5 * record.mean_diameter)[0]
+    x_front = gap_rule_extent(x, 40.0 * record.mean_diameter)[1]
+    in_deposit = (x >= x_rear) & (x <= x_front)
+    speed = np.hypot(*view.velocity.T)
+    contacts = sim.contacts
+    touching = np.zeros(len(view), dtype=bool)
+    touching[view.disc_particle[contacts.disc_a]] = True
+    touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
+    e = sim.energy
+    row = {"time_s": sim.time - record.release_time, "X_front_m": x_front, "X_rear_m": x_rear,
+           "median_speed_mps": float(np.median(speed)), "max_speed_mps": float(speed.max()),
+           "deposit_centre_x_m": float(np.average(x[in_deposit], weights=view.mass[in_deposit])),
+           "airborne_fraction": float(np.mean(~touching)), "contacts": len(contacts),
+           "kinetic_J": e.kinetic, "gravitational_J": e.gravitational,
+           "dissipated_friction_J": e.dissipated_friction, "dissipated_normal_J": e.dissipated_normal,
+           "residual_J": e.residual}
+    for key, value in row.items():
+        record.series.setdefault(key, []).append(float(value))
+
+
+def _frame(sim: Simulation, record: _Record) -> None:
+    record.frames["time"].append(sim.time - record.release_time)
+    record.frames["centres"].append(sim.disc_positions.astype(np.float32))
+    arm = sim.disc_positions - sim.bodies.position[sim.discs.body]  # disc velocity: v + omega x arm
+    omega = sim.bodies.angular_velocity[sim.discs.body]
+    velocity = sim.bodies.velocity[sim.discs.body] + omega[:, None] * np.column_stack([-arm[:, 1], arm[:, 0]])
+    record.frames["velocities"].append(velocity.astype(np.float32))
+
+
+def chute_at_rest(series: dict[str, list[float]], scenario: ChuteScenario, mean_diameter: float) -> bool:
+    """The stopping criterion of the module docstring, on the samples so far."""
+    times = np.asarray(series["time_s"])
+    if times[-1] < 2.0 * scenario.rest_window:
+        return False
+    recent = times >= times[-1] - scenario.rest_window
+    if np.count_nonzero(recent) < 3:
+        return False
+    speed = np.asarray(series["median_speed_mps"])[recent]
+    centre = np.asarray(series["deposit_centre_x_m"])[recent]
+    return bool(np.all(speed < scenario.rest_speed) and np.ptp(centre) < mean_diameter)
+
+
+def first_time_at_or_after(times: np.ndarray, condition: np.ndarray) -> float | None:
+    """The first time from which ``condition`` holds to the end (None if it does not hold at the end)."""
+    condition = np.asarray(condition, dtype=bool)
+    if not condition.size or not condition[-1]:
+        return None
+    failing = np.flatnonzero(~condition)
+    return float(times[failing[-1] + 1]) if failing.size else float(times[0])
+
+
+def deposit_shape(x: np.ndarray, mass: np.ndarray, bin_width: float) -> dict[str, float]:
+    """Skewness of the mass along x (``asymmetry``; < 0: the mass leans to the rear) and the densest bin's x."""
+    if len(x) < 3:
+        return {"asymmetry": 0.0, "peak_x_m": float(np.mean(x))}
+    centre = np.average(x, weights=mass)
+    spread = np.sqrt(np.average((x - centre) ** 2, weights=mass))
+    skew = float(np.average(((x - centre) / spread) ** 3, weights=mass)) if spread > 0 else 0.0
+    edges = np.arange(x.min(), x.max() + bin_width, bin_width)
+    if len(edges) < 2:
+        return {"asymmetry": skew, "peak_x_m": float(centre)}
+    histogram, edges = np.histogram(x, bins=edges, weights=mass)
+    k = int(np.argmax(histogram))
+    return {"asymmetry": skew, "peak_x_m": float(0.5 * (edges[k] + edges[k + 1]))}
+
+
+def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path | None = None,
+              progress: bool = True, vtk: bool = True, animation: bool = True, figures: bool = True) -> dict:
+    """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics."""
+    out = Path(out)
+    started = wallclock.perf_counter()
+    packing = pack_chute(scenario, cache_dir)
+    if progress:
+        _log(f"{scenario.name}: REDF packing of {len(packing)} {scenario.material} particles, porosity "
+             f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
+    sim, gate = build_chute(scenario, packing)
+    sim.damping = CundallLocalDamping(scenario.settle_damping)
+    check = max(1, round(0.01 / sim.dt))
+    sim.run(until=lambda s: s.time > 0.05 and _rms_speed(s) < scenario.settle_speed, check_every=check,
+            max_duration=scenario.max_settle_time)
+    settle_time, settle_speed = sim.time, _rms_speed(sim)
+    sim.damping = NoDamping()
+    if progress:
+        _log(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); releasing")
+    initial = particle_view(sim)
+    record = _Record(sim.time, scenario.mean_diameter)
+    sim.remove_walls(gate)
+    wall_prepare = wallclock.perf_counter() - started
+    _sample(sim, record)
+    _frame(sim, record)
+    next_frame = scenario.frame_interval
+    sample_steps = max(1, round(scenario.sample_interval / sim.dt))
+    bar = ProgressBar(sim, round(scenario.max_duration / sim.dt)) if progress else None
+    run_start = wallclock.perf_counter()
+    while True:
+        sim.run(steps=sample_steps)
+        t = sim.time - record.release_time
+        _sample(sim, record)
+        if t >= next_frame - 0.5 * sim.dt:
+            _frame(sim, record)
+            next_frame += scenario.frame_interval
+        if bar is not None:
+            bar.update(round(t / sim.dt), wallclock.perf_counter() - run_start)
+        if chute_at_rest(record.series, scenario, record.mean_diameter):
+            record.stop_reason = "at rest"
+            break
+        if t >= scenario.max_duration:
+            record.stop_reason = f"max_duration = {scenario.max_duration:g} s reached before rest"
+            break
+    wall_run = wallclock.perf_counter() - run_start
+    if bar is not None:
+        bar.finish(round((sim.time - record.release_time) / sim.dt), wall_run)
+    if record.frames["time"][-1] < sim.time - record.release_time - 1e-9:
+        _frame(sim, record)
+
+    metrics = _metrics(sim, scenario, record, packing, initial, settle_time, wall_prepare, wall_run)
+    metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
+    _write_outputs(sim, scenario, record, metrics, out, vtk=vtk, animation=animation, figures=figures)
+    return metrics
+
+
+def _metrics(sim: Simulation, scenario: ChuteScenario, record: _Record, packing: Packing, initial, settle_time: float,
+             wall_prepare: float, wall_run: float) -> dict:
+    series = {k: np.asarray(v) for k, v in record.series.items()}
+    times = series["time_s"]
+    front, rear = series["X_front_m"], series["X_rear_m"]
+    reached = np.flatnonzero(front >= 0.0)
+    view = particle_view(sim)
+    x = view.position[:, 0]
+    in_deposit = (x >= rear[-1]) & (x <= front[-1])
+    t_flat = float(times[reached[0]]) if reached.size else None
+    t_rest = first_time_at_or_after(times, series["median_speed_mps"] < scenario.rest_speed)
+    flowing = (times >= (t_flat if t_flat is not None else 0.0)) & (times <= (t_rest if t_rest is not None else times[-1]))
+    ours = {
+        "runout_m": float(front[-1]), "rear_m": float(rear[-1]), "deposit_length_m": float(front[-1] - rear[-1]),
+        "t_flat_s": t_flat,
+        "t_rest_s": t_rest,
+        **deposit_shape(x[in_deposit], view.mass[in_deposit], 4.0 * scenario.mean_diameter),
+        "max_airborne_fraction": float(series["airborne_fraction"].max()),
+        # the ejected particles of experiment 97: share touching nothing, averaged from t_flat to t_rest
+        "flowing_airborne_fraction": float(series["airborne_fraction"][flowing].mean()) if flowing.any() else None,
+        "particles_outside_deposit": int(np.sum(~in_deposit)),
+        "initial_front_m": float(initial.position[:, 0].max()),
+        # the front is held by the stop at the end of the run-out: the run-out is then a lower bound
+        "front_at_stop": bool(front[-1] >= scenario.flat_length - 2.0 * scenario.mean_diameter),
+    }
+    dissipated = max(sim.energy.dissipated, 1e-300)
+    return {
+        "scenario": scenario.as_dict(),
+        "ours": ours,
+        "paper": scenario.paper_results(),
+        "at_rest": record.stop_reason == "at rest",
+        "stop_reason": record.stop_reason,
+        "simulated_time_after_release_s": float(times[-1]),
+        "settle_time_s": settle_time,
+        "dt_s": sim.dt, "steps": sim.step_count, "bodies": len(sim.bodies), "discs": len(sim.discs),
+        "kernel": sim.kernel,
+        "mass_triangle_m": scenario.mass_triangle().tolist(),
+        "packing": packing.summary(),
+        "energy_J": sim.energy.as_dict(),
+        "balance_residual_over_dissipated": sim.energy.residual / dissipated,
+        "wall_time_s": {"prepare": wall_prepare, "run": wall_run},
+        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+                    "cpu_count": os.cpu_count(), "python": platform.python_version()},
+        "definitions": "pydem_edu/runs/chute.py (module docstring) and docs/section4.md",
+    }
+
+
+def _write_outputs(sim: Simulation, scenario: ChuteScenario, record: _Record, metrics: dict, out: Path, *, vtk: bool,
+                   animation: bool, figures: bool) -> None:
+    write_csv(out / "timeseries.csv", record.series)
+    particle = sim.bodies.group[sim.discs.body]
+    tmp = out / ".final_state.tmp.npz"
+    np.savez_compressed(tmp, centres=sim.disc_positions, radii=sim.discs.radius, particle=particle,
+                        time_after_release=sim.time - record.release_time)
+    os.replace(tmp, out / "final_state.npz")
+    if vtk:
+        from pydem_edu.io.vtk import write_vtk_series
+
+        write_vtk_series(out / "vtk", record.frames["time"], record.frames["centres"], sim.discs.radius,
+                         record.frames["velocities"], particle)
+    title = (f"{scenario.name}: {scenario.material}, alpha = {scenario.slope_deg:g} deg, phi_m = {scenario.phi_m:g}, "
+             f"delta = {scenario.delta:g} deg, CRs = {scenario.CRs:.3g}, CRd = {scenario.CRd:.3g}")
+    if figures:
+        from pydem_edu.plot.section4 import chute_snapshots, edges_figure
+
+        figure = chute_snapshots(record.frames, sim.discs.radius, sim.walls, title=title, ours=metrics["ours"])
+        figure.savefig(out / "chute.png", dpi=110)
+        figure = edges_figure(record.series, title=title, paper=metrics["paper"], ours=metrics["ours"])
+        figure.savefig(out / "edges.png", dpi=110)
+    if animation:
+        from pydem_edu.plot.animation import write_animation
+
+        corner = scenario.mass_triangle()[0]
+        write_animation(out / "animation", record.frames["time"], record.frames["centres"], sim.discs.radius,
+                        [np.hypot(*v.T) for v in record.frames["velocities"]], sim.walls, title=scenario.name, fps=12,
+                        xlim=(float(corner[0]) - 0.1, max(float(np.max(record.series["X_front_m"])) + 0.3, 0.5)),
+                        ylim=(-0.1, float(corner[1]) + 0.1))
+    write_json(out / "metrics.json", metrics)

@@ -1,0 +1,250 @@
+"""The section 4 laboratory chute (Savage & Hutter 1991, Hutter et al. 1995) as a value: ``ChuteScenario``.
+
+The paper's Tables 3-5 give the materials, the friction angles and the restitution with the bed;
+the chute's dimensions are not given anywhere we could find (NOTES section 6).  Every dimension
+is a parameter; the defaults and their derivation are in docs/section4.md.
+
+Procedure (paper section 4.2):
+
+1. A triangle of granular material on the incline, held by a gate perpendicular to the bed and
+   levelled horizontally at the top (the "triangular initial profile" of Figure 9, T0), filled by
+   REDF with the experiment's number of 2-D particles (Table 5): vestolen as clumps of two discs
+   with d/R = 1.2, glass beads as discs.
+2. Settle in the triangle (gate and lid in place) with Cundall damping, a preparation step only.
+3. Remove the gate and the lid (release) and run without any damping until at rest
+   (:mod:`pydem_edu.runs.chute`).
+
+Contacts: ``HystereticCR`` (eqs 8-9) + ``Coulomb`` (eqs 5-6); with the bed CRs = Re^2 of Table 4,
+bed friction delta of Table 5; between particles phi_m of Table 5 and CRd (not in the paper: a
+choice, see below).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+import numpy as np
+
+from contact_laws.coulomb import Coulomb
+from contact_laws.model import ContactModel
+from contact_laws.registry import make as make_law
+from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.materials import Material
+from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.walls import Segment, Wall, slope_arc_flat
+
+
+@dataclass(frozen=True)
+class LabMaterial:
+    """A laboratory material of Table 4, in 2-D: its shape at nominal size, density, and Re with each lining."""
+
+    name: str
+    shape: ParticleShape
+    density: float  # particle density [kg/m^3]
+    restitution: dict[str, float]  # Re with the bed lining (Table 4): CR = Re^2
+    pair_rebound: float  # CRd between two particles (a choice, docs/section4.md)
+    phi_m: float  # Table 5 [deg]
+
+
+#: vestolen: lens 4 mm x 2.5 mm -> a clump of two discs R = 1.25 mm, centres d = 1.2 R apart (length
+#: 3.2 R = 4 mm, width 2 R = 2.5 mm, the lens's aspect ratio 1.6); glass: discs of 3 mm diameter
+LAB_MATERIALS = {
+    "vestolen": LabMaterial("vestolen", ParticleShape.clump_pair(1.25e-3, 1.2 * 1.25e-3), 950.0,
+                            {"drawing_paper": 0.61, "sandpaper": 0.54}, pair_rebound=0.61**2, phi_m=28.5),
+    "glass": LabMaterial("glass", ParticleShape.disc(1.5e-3), 2860.0,
+                         {"drawing_paper": 0.48, "sandpaper": 0.67}, pair_rebound=0.85, phi_m=26.0),
+}
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One chute experiment of Tables 3 and 5 and what the text says of it."""
+
+    name: str
+    material: str
+    particle_count: int
+    slope_deg: float
+    lining: str
+    delta: float  # bed friction angle used by the paper (Table 5) [deg]
+    paper: dict[str, float]  # numbers the text gives (t_flat_s, t_rest_s)
+
+
+EXPERIMENTS = {
+    "exp87": Experiment("exp87", "vestolen", 1839, 50.0, "drawing_paper", 19.0, {"t_flat_s": 0.6, "t_rest_s": 1.44}),
+    "exp97": Experiment("exp97", "vestolen", 2740, 50.0, "sandpaper", 28.5, {}),
+    "exp117": Experiment("exp117", "glass", 4042, 60.0, "drawing_paper", 26.0, {}),
+}
+
+#: the quick version: particles twice the size (four times fewer) in the same chute
+QUICK = {"particle_scale": 2.0}
+
+
+@dataclass(frozen=True)
+class ChuteScenario:
+    """One chute experiment.  Lengths m, angles deg, times s, speeds m/s, stiffness N/m, density kg/m^3.
+
+    Material and contacts: ``material`` ("vestolen" or "glass"), ``particle_count`` (2-D particles,
+    Table 5; divided by ``particle_scale``^2), ``phi_m``, ``delta``, ``CRd``, ``CRs`` (eq 9),
+    ``kn``, ``ks`` (particles), ``kn_bed``, ``ks_bed`` (lining), ``porosity`` (sum of disc areas)
+    and ``dispersity`` of the REDF packing, ``seed``.
+    Chute: ``slope_deg`` incline, ``arc_radius`` of the curved part, ``gate_distance`` along the
+    incline from the gate's foot to the start of the curved part, ``flat_length`` of the run-out
+    (with a stop at its end).  The mass: a triangle behind the gate, levelled horizontally, of the
+    area that ``particle_count`` particles fill at ``porosity``.
+    Procedure: ``settle_damping``, ``settle_speed``, ``max_settle_time``; at rest when, over
+    ``rest_window``, the median particle speed stays below ``rest_speed`` and the deposit's centre
+    moves less than one mean diameter; ``max_duration`` after release at most.  ``sample_interval``
+    and ``frame_interval`` for the time series and the snapshots.
+    """
+
+    name: str = "exp87"
+    material: str = "vestolen"
+    particle_count: int = 1839
+    phi_m: float = 28.5
+    delta: float = 19.0
+    CRd: float = 0.61**2
+    CRs: float = 0.61**2
+    kn: float = 1.0e6
+    ks: float = 1.0e6
+    kn_bed: float = 1.0e6
+    ks_bed: float = 1.0e6
+    porosity: float = 0.2
+    dispersity: float = 0.2
+    particle_scale: float = 1.0
+    seed: int = 0
+    slope_deg: float = 50.0
+    arc_radius: float = 0.25
+    gate_distance: float = 0.75
+    flat_length: float = 3.0
+    settle_damping: float = 0.7
+    settle_speed: float = 0.002
+    max_settle_time: float = 1.0
+    rest_speed: float = 0.005
+    rest_window: float = 0.1
+    max_duration: float = 5.0
+    sample_interval: float = 0.01
+    frame_interval: float = 0.02
+    max_overlap_fraction: float = 1.0
+    dt_safety: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.material not in LAB_MATERIALS:
+            close = difflib.get_close_matches(self.material, LAB_MATERIALS, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"material = {self.material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
+        for name in ("phi_m", "delta"):
+            require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
+        for name in ("CRd", "CRs"):
+            require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
+        require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
+        for name in ("kn", "ks", "kn_bed", "ks_bed", "particle_scale", "arc_radius", "gate_distance", "flat_length",
+                     "settle_speed", "max_settle_time", "rest_speed", "rest_window", "max_duration",
+                     "sample_interval", "frame_interval"):
+            require_positive(name, getattr(self, name))
+        if not isinstance(self.particle_count, int) or isinstance(self.particle_count, bool) or self.particle_count < 10:
+            raise ValueError(f"particle_count = {self.particle_count!r} must be an integer >= 10")
+        require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
+        require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
+        require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
+        require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise ValueError(f"seed = {self.seed!r} must be an integer")
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> ChuteScenario:
+        """Experiment ``name`` ("exp87", "exp97", "exp117") with Tables 3-5's parameters."""
+        if name not in EXPERIMENTS:
+            close = difflib.get_close_matches(str(name), EXPERIMENTS, n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
+            raise KeyError(f"unknown chute experiment {name!r}.{hint} Valid: {', '.join(EXPERIMENTS)}")
+        experiment = EXPERIMENTS[name]
+        material = LAB_MATERIALS[experiment.material]
+        cr_bed = material.restitution[experiment.lining] ** 2
+        values: dict[str, object] = {
+            "name": name, "material": experiment.material, "particle_count": experiment.particle_count,
+            "phi_m": material.phi_m, "delta": experiment.delta, "CRd": material.pair_rebound, "CRs": cr_bed,
+            "slope_deg": experiment.slope_deg}
+        if quick:
+            values.update(QUICK)
+        unknown = set(changes) - {f.name for f in fields(cls)}
+        if unknown:
+            raise KeyError(f"unknown chute scenario key(s) {sorted(unknown)}; valid: {', '.join(f.name for f in fields(cls))}")
+        values.update(changes)
+        return cls(**values)  # type: ignore[arg-type]
+
+    def replace(self, **changes: object) -> ChuteScenario:
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    # ------------------------------------------------------------------ derived parts
+    @property
+    def shape(self) -> ParticleShape:
+        base = LAB_MATERIALS[self.material].shape
+        s = self.particle_scale
+        return ParticleShape(base.kind, tuple((x * s, y * s, r * s) for x, y, r in base.discs))
+
+    @property
+    def count(self) -> int:
+        """Particles simulated: ``particle_count`` / ``particle_scale``^2."""
+        return max(10, round(self.particle_count / self.particle_scale**2))
+
+    @property
+    def mean_diameter(self) -> float:
+        """Diameter [m] of a disc of the particles' mean size (the gap rules' unit)."""
+        return 2.0 * float(np.mean([r for _, _, r in self.shape.discs]))
+
+    @property
+    def particle(self) -> Material:
+        return Material(density=LAB_MATERIALS[self.material].density, kn=self.kn, ks=self.ks, friction_deg=self.phi_m)
+
+    @property
+    def lining(self) -> Material:
+        return Material(kn=self.kn_bed, ks=self.ks_bed, friction_deg=self.delta)
+
+    def contact_models(self) -> tuple[ContactModel, ContactModel]:
+        """(particle model with CRd, bed model with CRs): HystereticCR + Coulomb."""
+        return (ContactModel(make_law("hysteretic_cr", CR=self.CRd), Coulomb()),
+                ContactModel(make_law("hysteretic_cr", CR=self.CRs), Coulomb()))
+
+    def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Start of the curved part (tangent point), unit vector down the incline, unit normal out of it."""
+        a = math.radians(self.slope_deg)
+        tangent = np.array([-self.arc_radius * math.sin(a), self.arc_radius * (1.0 - math.cos(a))])
+        return tangent, np.array([math.cos(a), -math.sin(a)]), np.array([math.sin(a), math.cos(a)])
+
+    def mass_triangle(self) -> np.ndarray:
+        """The initial mass (3, 2) [m]: upslope corner on the bed, the gate's foot, the gate's top.
+
+        Its area holds ``count`` particles at ``porosity``: A = N a (1 + d^2/3) / (1 - n) with a the
+        particle's area (sum of its discs); the gate's height is L tan(alpha) so that the top is level.
+        """
+        tangent, down, normal = self._frame()
+        area = self.count * self.shape.area * (1.0 + self.dispersity**2 / 3.0) / (1.0 - self.porosity)
+        alpha = math.radians(self.slope_deg)
+        length = math.sqrt(2.0 * area / math.tan(alpha))  # along the bed
+        foot = tangent - self.gate_distance * down
+        corner = foot - length * down
+        top = foot + length * math.tan(alpha) * normal
+        return np.array([corner, foot, top])
+
+    def profile(self) -> list[Wall]:
+        """Incline -> arc -> horizontal run-out (one-sided, the lining's material), and the far-end stop."""
+        corner = self.mass_triangle()[0]
+        walls = slope_arc_flat(self.slope_deg, float(corner[1]) + 0.05, self.arc_radius, self.flat_length, self.lining)
+        walls.append(Segment((self.flat_length, 0.5), (self.flat_length, 0.0), self.lining, side="right"))
+        return walls
+
+    def gate_walls(self) -> list[Wall]:
+        """The gate (perpendicular to the bed) and the level lid that hold the mass until release."""
+        corner, foot, top = self.mass_triangle()
+        return [Segment(foot, top, self.lining), Segment(top, corner, self.lining)]
+
+    def paper_results(self) -> dict[str, float]:
+        experiment = EXPERIMENTS.get(self.name)
+        return dict(experiment.paper) if experiment else {}

@@ -1,0 +1,184 @@
+"""The angle-of-repose test of section 4.2 as a value: ``ReposeScenario``.
+
+"Numerical simulations were performed to reproduce the angle of repose of a pile of the granular
+material sited on a horizontal plane covered with fixed particles (bed friction angle equivalent
+to the macroscopic internal friction angle)."  The paper does not say how the pile was made.
+Our procedure (docs/section4.md), a heap poured from a hopper:
+
+1. A hopper (two frictionless walls ``hopper_half_angle`` from the vertical, an outlet
+   ``outlet_diameters`` mean particle sizes wide, closed by a lid) holds ``count`` particles at
+   ``porosity``, filled by REDF.  Its outlet is ``outlet_height`` above a row of fixed discs of the
+   material's disc radius (the rough base): ``outlet_height_factor`` (0.7) times the height of a
+   heap at 35 deg, so that the heap grows up to the outlet and the last grains arrive gently.
+2. Settle in the closed hopper with Cundall damping (a preparation step), open the outlet, and let
+   the particles pour out without damping into a heap, until their rms speed is below
+   ``rest_speed``.  (A column collapse, tried first, leaves a pile 10-20 deg flatter than its
+   repose angle: the grains arrive with the momentum of the collapse.)
+3. Measure the repose angle of both flanks of the heap (the particles below the outlet;
+   :func:`pydem_edu.measure.repose.repose_angle`).
+
+Contacts: HystereticCR(CRd) + Coulomb with phi_m between all particles, the fixed ones included
+(eq 3: the base has the material's own phi_m), the material of :mod:`pydem_edu.scenarios.chute`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from contact_laws.coulomb import Coulomb
+from contact_laws.model import ContactModel
+from contact_laws.registry import make as make_law
+from pydem_edu.bodies.base import Body
+from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.materials import Material
+from pydem_edu.scenarios.chute import LAB_MATERIALS
+from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.walls import Segment, Wall
+
+#: the quick version: fewer particles
+QUICK = {"count": 200}
+
+#: the paper's calibration (section 4.2): phi_m -> repose angle
+PAPER_REPOSE = {"vestolen": {"phi_m": 28.5, "angle_deg": 33.5}, "glass": {"phi_m": 26.0, "angle_deg": 28.0}}
+
+
+@dataclass(frozen=True)
+class ReposeScenario:
+    """One repose-angle pile.  Lengths m, angles deg, times s, speeds m/s, stiffness N/m.
+
+    ``material`` ("vestolen" or "glass"), ``phi_m`` (default: the material's Table 5 value),
+    ``CRd`` (default: the material's particle-particle rebound, as in the chute), ``count``
+    particles, the hopper (``outlet_diameters``, ``hopper_half_angle`` [deg from the vertical]),
+    ``porosity`` and ``dispersity`` of the REDF packing, ``seed``, stiffness ``kn`` = ``ks``;
+    ``base_extent`` (half-length of the fixed base in heap heights); ``settle_damping``,
+    ``settle_speed``, ``rest_speed``, ``max_duration``.
+    """
+
+    material: str = "vestolen"
+    phi_m: float | None = None
+    CRd: float | None = None
+    count: int = 400
+    outlet_diameters: float = 5.0
+    hopper_half_angle: float = 30.0
+    outlet_height_factor: float = 0.7
+    porosity: float = 0.25
+    dispersity: float = 0.2
+    seed: int = 0
+    kn: float = 1.0e6
+    ks: float = 1.0e6
+    base_extent: float = 4.0
+    settle_damping: float = 0.7
+    settle_speed: float = 0.002
+    max_settle_time: float = 0.5
+    rest_speed: float = 0.002
+    max_duration: float = 4.0
+    dt_safety: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.material not in LAB_MATERIALS:
+            close = difflib.get_close_matches(self.material, LAB_MATERIALS, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"material = {self.material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
+        if self.phi_m is not None:
+            require_in_range("phi_m", self.phi_m, 0.0, 90.0, high_inclusive=False, unit="deg")
+        if self.CRd is not None:
+            require_in_range("CRd", self.CRd, 0.0, 1.0, low_inclusive=False)
+        if not isinstance(self.count, int) or isinstance(self.count, bool) or self.count < 20:
+            raise ValueError(f"count = {self.count!r} must be an integer >= 20")
+        require_in_range("hopper_half_angle", self.hopper_half_angle, 0.0, 80.0, unit="deg")
+        for name in ("outlet_diameters", "outlet_height_factor", "kn", "ks", "base_extent", "settle_speed",
+                     "max_settle_time", "rest_speed", "max_duration"):
+            require_positive(name, getattr(self, name))
+        require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
+        require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
+        require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
+
+    def replace(self, **changes: object) -> ReposeScenario:
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+    def as_dict(self) -> dict:
+        return asdict(self) | {"phi_m": self.friction_deg, "CRd": self.rebound}
+
+    @property
+    def friction_deg(self) -> float:
+        return LAB_MATERIALS[self.material].phi_m if self.phi_m is None else float(self.phi_m)
+
+    @property
+    def rebound(self) -> float:
+        return LAB_MATERIALS[self.material].pair_rebound if self.CRd is None else float(self.CRd)
+
+    @property
+    def shape(self) -> ParticleShape:
+        return LAB_MATERIALS[self.material].shape
+
+    @property
+    def particle(self) -> Material:
+        return Material(density=LAB_MATERIALS[self.material].density, kn=self.kn, ks=self.ks,
+                        friction_deg=self.friction_deg)
+
+    @property
+    def base_radius(self) -> float:
+        """Radius [m] of the fixed base discs: the material's disc radius."""
+        return float(self.shape.discs[0][2])
+
+    def contact_model(self) -> ContactModel:
+        return ContactModel(make_law("hysteretic_cr", CR=self.rebound), Coulomb())
+
+    @property
+    def particle_length(self) -> float:
+        """The particle's largest extent [m] (a disc's diameter, a clump's length)."""
+        return 2.0 * self.shape.reach
+
+    @property
+    def area(self) -> float:
+        """Area [m^2] the particles fill at ``porosity``."""
+        return self.count * self.shape.area * (1.0 + self.dispersity**2 / 3.0) / (1.0 - self.porosity)
+
+    @property
+    def outlet_height(self) -> float:
+        """Height [m] of the outlet above the base's top: ``outlet_height_factor`` x H, H = sqrt(A tan 35 deg)."""
+        return self.outlet_height_factor * math.sqrt(self.area * math.tan(math.radians(35.0)))
+
+    def hopper(self) -> np.ndarray:
+        """The hopper's trapezoid (4, 2) [m], outlet at the bottom, centred on x = 0."""
+        outlet = self.outlet_diameters * self.particle_length
+        spread = math.tan(math.radians(self.hopper_half_angle))
+        # area = h (outlet + h spread) -> the height h of the fill
+        height = (-outlet + math.sqrt(outlet**2 + 4.0 * spread * self.area)) / (2.0 * spread) if spread > 0 \
+            else self.area / outlet
+        bottom = self.base_radius + self.outlet_height
+        top_half = 0.5 * outlet + height * spread
+        return np.array([[-0.5 * outlet, bottom], [0.5 * outlet, bottom], [top_half, bottom + height],
+                         [-top_half, bottom + height]])
+
+    def base(self) -> list[Body]:
+        """The rough base: touching fixed discs centred on y = 0 over +- base_extent heap heights."""
+        half = self.base_extent * self.outlet_height
+        r = self.base_radius
+        n = math.ceil(half / r)
+        material = self.particle
+        return [ParticleShape.disc(r).make(material, position=(2.0 * r * k, 0.0), fixed=True) for k in range(-n, n + 1)]
+
+    def outlet_lid(self) -> list[Wall]:
+        """The lid closing the outlet, removed at release."""
+        c = self.hopper()
+        return [Segment(c[0], c[1], Material(kn=self.kn, ks=self.ks, friction_deg=0.0))]
+
+    def hopper_walls(self) -> list[Wall]:
+        """The hopper's two frictionless inclined walls (they stay)."""
+        c = self.hopper()
+        wall = Material(kn=self.kn, ks=self.ks, friction_deg=0.0)
+        return [Segment(c[0], c[3], wall), Segment(c[1], c[2], wall)]
+
+    def end_walls(self) -> list[Wall]:
+        """Vertical walls at both ends of the base (nothing leaves the domain)."""
+        r = self.base_radius
+        half = (math.ceil(self.base_extent * self.outlet_height / r) + 1) * 2.0 * r
+        top = float(self.hopper()[2, 1])
+        wall = Material(kn=self.kn, ks=self.ks, friction_deg=self.friction_deg)
+        return [Segment((-half, 0.0), (-half, top), wall), Segment((half, 0.0), (half, top), wall)]
