@@ -4,7 +4,8 @@
 experiment exp87, exp97, exp117), ``scenario`` (print a preset as an editable TOML file),
 ``table2`` (several models side by side with the paper), ``repose`` (the angle of repose of a lab
 material, or the calibration of phi_m), ``section4`` (the repose tests and the three chutes
-beside the paper), ``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
+beside the paper), ``sweep`` and ``sweep-report`` (parameter studies, locally or on a Dask
+cluster), ``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
 """
 
 from __future__ import annotations
@@ -179,6 +180,26 @@ def _section4(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from pydem_edu.sweeps import run_sweep
+
+    counts = run_sweep(args.file, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                       retry_failed=args.retry_failed)
+    out = args.out or str(Path(args.file).with_suffix(""))
+    print(f"sweep {args.file}: " + ", ".join(f"{n} {status}" for status, n in counts.items())
+          + f"; index {out}/index.sqlite; report: pydem-edu sweep-report {out}")
+    return 0 if counts.get("failed", 0) == 0 else 1
+
+
+def _sweep_report(args: argparse.Namespace) -> int:
+    from pydem_edu.sweeps import sweep_report
+
+    metrics = args.metrics.split(",") if args.metrics else None
+    for path in sweep_report(args.directory, x=args.x, metrics=metrics):
+        print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -231,6 +252,21 @@ def build_parser() -> argparse.ArgumentParser:
     section4.add_argument("--runs-dir", default=None, help="where each chute run goes (default: OUT/runs)")
     section4.add_argument("--overwrite", action="store_true")
     section4.set_defaults(handler=_section4)
+
+    sweep = commands.add_parser("sweep", help="run a parameter study (a sweep file; see pydem_edu/sweeps/spec.py)")
+    sweep.add_argument("file", help="the sweep file (.toml)")
+    sweep.add_argument("--out", default=None, help="sweep directory (default: the file's name without .toml)")
+    sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on this Dask distributed scheduler (e.g. tcp://10.0.0.5:8786) instead")
+    sweep.add_argument("--retry-failed", action="store_true", help="run the failed runs again")
+    sweep.set_defaults(handler=_sweep)
+
+    report = commands.add_parser("sweep-report", help="tables and plots of a sweep's metrics against its parameters")
+    report.add_argument("directory", help="the sweep directory (holding index.sqlite)")
+    report.add_argument("--x", default=None, help="the parameter on the x axis (default: the first swept)")
+    report.add_argument("--metrics", default=None, help="comma-separated metrics (default: L,F,G,sigma,V_m,zeta)")
+    report.set_defaults(handler=_sweep_report)
 
     demo = commands.add_parser("demo", help="run a small avalanche to rest and draw it")
     demo.add_argument("--out", default="demo", help="output directory (default: ./demo)")

@@ -17,6 +17,15 @@ class SimulationError(PydemError, RuntimeError):
     def __init__(self, message: str, *, step: int, time: float, body: int | None = None) -> None:
         where = f"step {step}, t = {time:.6g} s" + (f", body {body}" if body is not None else "")
         super().__init__(f"{message} (at {where})")
+        self.message = message
         self.step = step
         self.time = time
         self.body = body
+
+    def __reduce__(self):
+        # picklable (keyword-only arguments): the error crosses process boundaries in sweeps
+        return (_rebuild_simulation_error, (self.message, self.step, self.time, self.body))
+
+
+def _rebuild_simulation_error(message: str, step: int, time: float, body: int | None) -> SimulationError:
+    return SimulationError(message, step=step, time=time, body=body)

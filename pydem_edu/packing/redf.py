@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time as wallclock
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -126,7 +127,7 @@ class Packing:
                 "wall_pressures": self.wall_pressures, "friction_deg": self.friction_deg,
                 "stages": self.stages, "steps": self.steps, "wall_time": self.wall_time}
         path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp.npz")  # one per process: concurrent writers are safe
         np.savez(tmp, polygon=self.polygon, scales=self.scales, positions=self.positions, angles=self.angles,
                  meta=np.array(json.dumps(meta)))
         tmp.replace(path)

@@ -1,0 +1,181 @@
+"""A sweep file: a base scenario and the runs to make from it, validated before anything runs.
+
+Format (TOML)::
+
+    [sweep]
+    base = "model3"      # a Table 2 preset, a chute experiment (exp87 ...), or a scenario .toml
+    quick = true         # the quick version of the base (default false)
+
+    [scenario]           # optional: changes applied to every run
+    max_duration = 60.0
+
+    [grid]               # every combination of these lists (a Cartesian product)
+    seed = [0, 1]
+
+    [zip]                # lists of one length, varied together (phi_m = delta, as in Figure 7)
+    phi_m = [25.0, 27.0, 29.0]
+    delta = [25.0, 27.0, 29.0]
+
+    [[runs]]             # or (and) an explicit list of runs
+    phi_m = 35.0
+    delta = 25.0
+
+The runs are ``grid x zip`` (either may be absent) followed by the explicit ``runs``.  Any field of
+the base scenario may be swept (``pydem-edu scenario model3`` lists them): phi_m, delta, CRd, CRs,
+particle_type, normal_law (the law), damping_chi, seed, ...  Errors (unknown parameter, empty
+list, lists of different lengths in ``zip``, a value of the wrong type or out of range, an empty
+sweep) are raised here, naming the parameter and the run, before any run starts.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from pydem_edu.scenarios.avalanche import AvalancheScenario
+from pydem_edu.scenarios.chute import EXPERIMENTS, ChuteScenario
+
+_TABLES = {"sweep", "scenario", "grid", "zip", "runs"}
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep: the base, the fixed changes and one parameter dict per run."""
+
+    base: str
+    kind: str  # "avalanche" (section 3) or "chute" (section 4)
+    quick: bool
+    fixed: dict
+    runs: tuple[dict, ...]
+    swept: tuple[str, ...]
+    source: str  # the sweep file's text
+
+    def scenario(self, params: dict) -> AvalancheScenario | ChuteScenario:
+        """The scenario of one run: the base, the fixed changes, then the run's parameters."""
+        return _make(self.base, self.kind, self.quick, {**self.fixed, **params}, self._directory)
+
+    def key(self, params: dict) -> str:
+        """A stable identity of a run: a hash of its full scenario."""
+        text = json.dumps(self.scenario(params).__dict__, sort_keys=True, default=str)
+        return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+    _directory: Path = Path(".")
+
+
+def _field_types(kind: str) -> dict[str, type]:
+    cls = ChuteScenario if kind == "chute" else AvalancheScenario
+    defaults = cls()
+    return {f.name: type(getattr(defaults, f.name)) for f in fields(cls) if f.name != "name"}
+
+
+def _make(base: str, kind: str, quick: bool, changes: dict, directory: Path):
+    if kind == "chute":
+        return ChuteScenario.from_preset(base, quick=quick, **changes)
+    if base.endswith(".toml"):
+        from pydem_edu.scenarios.avalanche import QUICK
+
+        path = Path(base) if Path(base).is_absolute() else directory / base
+        scenario = AvalancheScenario.from_toml(path)
+        return scenario.replace(**({**QUICK, **changes} if quick else changes))
+    return AvalancheScenario.from_preset(base, quick=quick, **changes)
+
+
+def _coerce(name: str, value: object, kind: type, where: str) -> object:
+    if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, kind) and not (kind is int and isinstance(value, bool)):
+        return value
+    expected = {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(kind, kind.__name__)
+    raise ValueError(f"{where}: {name} = {value!r} must be {expected}")
+
+
+def _check_names(names, types: dict[str, type], where: str) -> None:
+    for name in names:
+        if name not in types:
+            close = difflib.get_close_matches(name, types, n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
+            raise KeyError(f"{where}: unknown parameter {name!r}.{hint} Valid parameters: {', '.join(sorted(types))}")
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep file (module docstring); every run's scenario is built once here."""
+    path = Path(path)
+    source = path.read_text()
+    try:
+        data = tomllib.loads(source)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: not a TOML file ({error})") from None
+    unknown = set(data) - _TABLES
+    if unknown:
+        raise KeyError(f"{path}: unknown table(s) {sorted(unknown)}; a sweep file has {', '.join(sorted(_TABLES))}")
+    sweep = data.get("sweep")
+    if not isinstance(sweep, dict) or "base" not in sweep:
+        raise ValueError(f"{path}: a sweep file needs a [sweep] table with base = \"model3\" (or exp87, or a .toml)")
+    extra = set(sweep) - {"base", "quick"}
+    if extra:
+        raise KeyError(f"{path}: unknown key(s) {sorted(extra)} in [sweep]; allowed: base, quick")
+    base = str(sweep["base"])
+    quick = sweep.get("quick", False)
+    if not isinstance(quick, bool):
+        raise ValueError(f"{path}: [sweep] quick = {quick!r} must be true or false")
+    kind = "chute" if base in EXPERIMENTS else "avalanche"
+    types = _field_types(kind)
+
+    fixed = dict(data.get("scenario", {}))
+    _check_names(fixed, types, f"{path} [scenario]")
+    fixed = {k: _coerce(k, v, types[k], f"{path} [scenario]") for k, v in fixed.items()}
+
+    axes: list[list[dict]] = []
+    for table in (t for t in data if t in ("grid", "zip")):  # in the file's order
+        if table == "grid":
+            grid = data["grid"]
+            _check_names(grid, types, f"{path} [grid]")
+            for name, values in grid.items():
+                if not isinstance(values, list):
+                    raise ValueError(f"{path} [grid]: {name} = {values!r} must be a list of values")
+                if not values:
+                    raise ValueError(f"{path} [grid]: {name} has an empty list: the grid would have no run")
+                axes.append([{name: _coerce(name, v, types[name], f"{path} [grid]")} for v in values])
+            continue
+        zipped = data["zip"]
+        _check_names(zipped, types, f"{path} [zip]")
+        lengths = {}
+        for name, values in zipped.items():
+            if not isinstance(values, list):
+                raise ValueError(f"{path} [zip]: {name} = {values!r} must be a list of values")
+            if not values:
+                raise ValueError(f"{path} [zip]: {name} has an empty list")
+            lengths[name] = len(values)
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"{path} [zip]: the lists must have one length, got {lengths}")
+        n = next(iter(lengths.values()), 0)
+        axes.append([{name: _coerce(name, zipped[name][k], types[name], f"{path} [zip]") for name in zipped}
+                     for k in range(n)])
+    runs = [dict(itertools.chain.from_iterable(d.items() for d in combo)) for combo in itertools.product(*axes)] \
+        if axes else []
+    explicit = data.get("runs", [])
+    if not isinstance(explicit, list):
+        raise ValueError(f"{path}: runs must be an array of tables ([[runs]])")
+    for k, run in enumerate(explicit):
+        _check_names(run, types, f"{path} [[runs]] #{k + 1}")
+        runs.append({name: _coerce(name, v, types[name], f"{path} [[runs]] #{k + 1}") for name, v in run.items()})
+    if not runs:
+        raise ValueError(f"{path}: the sweep has no run: give a [grid], a [zip] or [[runs]]")
+    swept = tuple(dict.fromkeys(name for run in runs for name in run))
+    spec = SweepSpec(base, kind, quick, fixed, tuple(runs), swept, source)
+    object.__setattr__(spec, "_directory", path.parent)
+    keys = set()
+    for k, run in enumerate(runs):  # every scenario is valid, and no two runs are the same
+        try:
+            key = spec.key(run)
+        except (ValueError, KeyError, TypeError) as error:
+            raise type(error)(f"{path}: run #{k + 1} {run}: {error}") from None
+        if key in keys:
+            raise ValueError(f"{path}: run #{k + 1} {run} repeats an earlier run")
+        keys.add(key)
+    return spec
