@@ -76,7 +76,8 @@ def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, 
     gate = scenario.gate_walls()
     sim = Simulation(packing.make_bodies(scenario.particle), profile + gate, particle_model=particle_model,
                      wall_model=bed_model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
-                     max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety)
+                     max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety,
+                     skin=0.5 * scenario.mean_diameter)  # one radius: at 3 m/s a grain moves 0.04 R per step
     return sim, list(range(len(profile), len(profile) + len(gate)))
 
 

@@ -39,7 +39,7 @@ def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
     lid = scenario.outlet_lid()
     sim = Simulation(bodies, lid + scenario.hopper_walls() + scenario.end_walls(), particle_model=model,
                      wall_model=model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
-                     dt_safety=scenario.dt_safety)
+                     dt_safety=scenario.dt_safety, skin=scenario.base_radius)
     return sim, list(range(len(lid)))
 
 
