@@ -175,7 +175,8 @@ def _section4(args: argparse.Namespace) -> int:
     from pydem_edu.runs.section4 import run_section4
 
     run_section4(Path(args.out), quick=args.quick, workers=args.workers, overwrite=args.overwrite,
-                 seeds=tuple(range(args.seeds)), runs_dir=Path(args.runs_dir) if args.runs_dir else None)
+                 seeds=tuple(range(args.seeds)), runs_dir=Path(args.runs_dir) if args.runs_dir else None,
+                 rerender=args.rerender)
     print(f"wrote {Path(args.out) / 'section4.md'} and section4.csv")
     return 0
 
@@ -251,6 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
     section4.add_argument("--seeds", type=int, default=3, help="random packings per repose test (default 3)")
     section4.add_argument("--runs-dir", default=None, help="where each chute run goes (default: OUT/runs)")
     section4.add_argument("--overwrite", action="store_true")
+    section4.add_argument("--rerender", action="store_true",
+                          help="run nothing: rewrite the tables and figures of OUT from its section4.json")
     section4.set_defaults(handler=_section4)
 
     sweep = commands.add_parser("sweep", help="run a parameter study (a sweep file; see pydem_edu/sweeps/spec.py)")

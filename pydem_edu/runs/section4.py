@@ -56,18 +56,35 @@ def _chute(name: str, quick: bool, runs_dir: str, cache_dir: str) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     started = wallclock.perf_counter()
     metrics = run_chute(scenario, out, cache_dir=cache_dir, progress=False, vtk=False, animation=False)
-    series = {}
-    with (out / "timeseries.csv").open() as handle:
-        header = handle.readline().strip().split(",")
-        rows = [line.strip().split(",") for line in handle if line.strip()]
-    for k, key in enumerate(header):
-        series[key] = [float(r[k]) for r in rows]
+    series = _read_series(out / "timeseries.csv")
     return {"case": name, "metrics": metrics, "series": series, "wall_s": wallclock.perf_counter() - started}
 
 
+def _read_series(path: Path) -> dict[str, list[float]]:
+    with path.open() as handle:
+        header = handle.readline().strip().split(",")
+        rows = [line.strip().split(",") for line in handle if line.strip()]
+    return {key: [float(r[k]) for r in rows] for k, key in enumerate(header)}
+
+
 def run_section4(out: Path, quick: bool = False, workers: int | None = None, overwrite: bool = False,
-                 seeds: tuple[int, ...] = (0, 1, 2), runs_dir: Path | None = None) -> dict:
-    """Run every case and write section4.csv, section4.md and the figures into ``out``; returns the results."""
+                 seeds: tuple[int, ...] = (0, 1, 2), runs_dir: Path | None = None, rerender: bool = False) -> dict:
+    """Run every case and write section4.csv, section4.md and the figures into ``out``; returns the results.
+
+    ``rerender``: run nothing; rewrite the tables and figures of ``out`` from its ``section4.json``
+    and the chute runs' time series (after a change to the tables' layout).
+    """
+    if rerender:
+        out = Path(out)
+        stored = json.loads((out / "section4.json").read_text())
+        runs_dir = Path(runs_dir) if runs_dir else out / "runs"
+        results = {case: dict(value) for case, value in stored.items()}
+        for name in ("exp87", "exp97", "exp117"):
+            results[name]["series"] = _read_series(runs_dir / name / "timeseries.csv")
+        meta = stored.get("_meta", {})
+        _write_tables(out, results, meta.get("quick", quick), meta.get("workers", 1), meta.get("total_s", float("nan")),
+                      tuple(meta.get("seeds", seeds)))
+        return results
     out = prepare_output_directory(out, overwrite)
     runs_dir = Path(runs_dir) if runs_dir else out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -79,6 +96,14 @@ def run_section4(out: Path, quick: bool = False, workers: int | None = None, ove
         futures += [pool.submit(_repose, material, quick, seeds, str(out)) for material in ("vestolen", "glass")]
         results = {f.result()["case"]: f.result() for f in futures}
     total = wallclock.perf_counter() - started
+    stored = {k: {kk: vv for kk, vv in v.items() if kk != "series"} for k, v in results.items()}
+    stored["_meta"] = {"quick": quick, "workers": workers, "total_s": total, "seeds": list(seeds)}
+    (out / "section4.json").write_text(json.dumps(stored, indent=1, default=str))
+    _write_tables(out, results, quick, workers, total, seeds)
+    return results
+
+
+def _write_tables(out: Path, results: dict, quick: bool, workers: int, total: float, seeds: tuple[int, ...]) -> None:
     rows = _rows(results)
     _atomic_write(out / "section4.csv", "case,quantity,paper,ours\n" + "".join(
         f"{r['case']},{r['quantity']},{_cell(r['paper'])},{_cell(r['ours'])}\n" for r in rows))
@@ -86,9 +111,6 @@ def run_section4(out: Path, quick: bool = False, workers: int | None = None, ove
 
     edges_comparison({name: results[name] for name in ("exp87", "exp97", "exp117")}).savefig(out / "edges.png", dpi=110)
     _atomic_write(out / "section4.md", _markdown(results, rows, quick, workers, total, seeds))
-    (out / "section4.json").write_text(json.dumps({k: {kk: vv for kk, vv in v.items() if kk != "series"}
-                                                   for k, v in results.items()}, indent=1, default=str))
-    return results
 
 
 def _cell(value: float | None) -> str:
@@ -118,7 +140,7 @@ def orderings(results: dict) -> list[tuple[str, bool, str]]:
          f"97: {m['exp97']['runout_m']:.3f} m, 87: {m['exp87']['runout_m']:.3f} m"),
         ("97's deposit is shorter than 87's", m["exp97"]["deposit_length_m"] < m["exp87"]["deposit_length_m"],
          f"97: {m['exp97']['deposit_length_m']:.3f} m, 87: {m['exp87']['deposit_length_m']:.3f} m"),
-        ("117's deposit is the most symmetric (smallest |skewness|)",
+        ("117's deposit is the most symmetric (smallest absolute skewness)",
          abs(m["exp117"]["asymmetry"]) < min(abs(m["exp87"]["asymmetry"]), abs(m["exp97"]["asymmetry"])),
          ", ".join(f"{k}: {v['asymmetry']:+.2f}" for k, v in m.items())),
         ("97 ejects more particles than 87 (share touching nothing while flowing on the flat)",
