@@ -16,7 +16,7 @@ from contact_laws import ContactModel, Coulomb, HystereticCR
 from pydem_edu.bodies import Clump, Disc
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
-from pydem_edu.walls import slope_arc_flat
+from pydem_edu.walls import Segment, slope_arc_flat
 
 
 def small_avalanche(
@@ -54,8 +54,14 @@ def small_avalanche(
     bed = Material(kn=1.5e8, ks=1.5e8, friction_deg=bed_friction_deg)
     walls = slope_arc_flat(slope_deg, release_height + 2.0 * n_columns * spacing * math.sin(alpha),
                            arc_radius, flat_length, bed, back_length=5.0)
+    # stops at both ends, higher than any bounce: a grain thrown over the top or off the far end
+    # stays in the domain (behind a one-sided ledge there is only ground)
+    back, far = walls[0].start, walls[-1].end  # the ledge's back end, the run-out's far end
+    height = float(back[1]) + 20.0
+    walls.append(Segment((float(back[0]), height), (float(back[0]), float(back[1])), bed, side="left"))
+    walls.append(Segment((float(far[0]), height), (float(far[0]), 0.0), bed, side="right"))
     # the slope line through its top end, with unit vectors along it (down-slope) and normal to it
-    top = walls[1].start
+    top = walls[1].start  # (walls: ledge, slope, arc, flat, back stop, far stop)
     down = np.array([math.cos(alpha), -math.sin(alpha)])
     up_normal = np.array([math.sin(alpha), math.cos(alpha)])
     # distance down the slope from the top to where the slope is at release_height

@@ -1,0 +1,134 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # Tutorial 1 — Contact laws and one bounce
+#
+# Banton et al. (2009) replace the usual viscous damping of DEM by a *hysteretic* normal law: a
+# contact loads along the spring K_n (eq 8, dF_n = K_n dU_n) and unloads along the secant
+# F_n = CR K_n U_n (eq 9). The energy given back is CR times the energy stored, so one bounce returns
+#
+# $$ \left(\frac{V_f}{V_i}\right)^2 = CR \qquad \text{(eq 10)}. $$
+#
+# Here we draw the force–overlap loop of four laws of `contact_laws/` for one impact of a disc on a
+# wall, and then measure (V_f/V_i)² against CR.
+#
+# * `LinearElastic` (eq 4): F_n = K_n U_n, the loop is a line, nothing is lost.
+# * `HystereticCR` (eqs 8–9): load along K_n, drop to the secant at the turning point, unload on it.
+# * `WaltonBraun`: the continuous twin: unload and reload along K_n / CR, no force drop.
+# * `LinearDashpot`: a spring and a viscous dashpot set for a restitution e; the loop is an ellipse-like
+#   curve, and (V_f/V_i)² = e².
+#
+# `QUICK = True` (the default) uses fewer CR values; set the environment variable
+# `PYDEM_EDU_FULL=1` for the full figure.
+
+# %%
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from contact_laws import ContactModel, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
+from pydem_edu import Disc, Material, Segment, Simulation
+from pydem_edu.measure.impacts import normal_impact
+
+QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
+OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
+OUT.mkdir(parents=True, exist_ok=True)
+
+# %% [markdown]
+# ## One impact, step by step
+#
+# A disc of radius 0.3 m (the paper's A particle, density 3283 kg/m³) hits a wall at 2 m/s, without
+# gravity or friction. Disc and wall both have k_n = 1.5e8 N/m, so the contact stiffness is
+# K_n = 7.5e7 N/m (eq 1, springs in series). We step the simulation by hand and read the contact's
+# overlap U_n and normal force F_n after every step from `sim.contacts`.
+
+# %%
+rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=0.0)
+
+
+def force_overlap_loop(law):
+    """Overlap [m] and normal force [N] at every step of one impact, and the energy ratio."""
+    model = ContactModel(law, Frictionless())
+    sim = Simulation([Disc(0.3, rock, position=(0.0, 0.3003), velocity=(0.0, -2.0))],
+                     [Segment((-3.0, 0.0), (3.0, 0.0), rock)], particle_model=model, wall_model=model,
+                     gravity=(0.0, 0.0))
+    overlaps, forces, touched = [0.0], [0.0], False
+    while True:
+        sim.step()
+        contacts = sim.contacts
+        if len(contacts):
+            touched = True
+            overlaps.append(float(contacts.overlap[0]))
+            forces.append(float(contacts.normal_force[0]))
+        elif touched:
+            break
+    overlaps.append(0.0)
+    forces.append(0.0)
+    ratio = (sim.bodies.velocity[0, 1] / 2.0) ** 2
+    return np.array(overlaps), np.array(forces), ratio
+
+
+laws = {"LinearElastic": LinearElastic(), "HystereticCR(CR=0.3)": HystereticCR(CR=0.3),
+        "WaltonBraun(CR=0.3)": WaltonBraun(CR=0.3), "LinearDashpot(e=0.3**0.5)": LinearDashpot(e=0.3**0.5)}
+loops = {name: force_overlap_loop(law) for name, law in laws.items()}
+for name, (_, _, ratio) in loops.items():
+    print(f"{name:28s} (V_f/V_i)^2 = {ratio:.4f}")
+
+# %% [markdown]
+# The area inside each loop is the energy the contact dissipated. The hysteretic laws and the
+# dashpot set for e² = 0.3 lose the same 70 % of the impact energy, by different paths: the
+# hysteretic laws at the turning point and on a stiffer (Walton–Braun) or softer (secant) unloading
+# branch, the dashpot all along the loading and unloading.
+#
+# ## (V_f/V_i)² against CR
+#
+# `normal_impact` (in `pydem_edu.measure.impacts`) runs one such impact and measures the energy
+# ratio of the normal velocity. At the automatic time step (0.1 of the stability limit) the
+# hysteretic laws return CR within a few tenths of a percent (the turning point of eq 9 is resolved
+# inside its step, see docs/concepts.md).
+
+# %%
+crs = np.array([0.1, 0.3, 0.6, 1.0]) if QUICK else np.linspace(0.1, 1.0, 10)
+measured = {name: [normal_impact(make(cr)).energy_ratio for cr in crs]
+            for name, make in (("HystereticCR", lambda cr: HystereticCR(CR=cr)),
+                               ("WaltonBraun", lambda cr: WaltonBraun(CR=cr)),
+                               ("LinearDashpot(e = sqrt(CR))", lambda cr: LinearDashpot(e=float(np.sqrt(cr)))))}
+for name, values in measured.items():
+    worst = max(abs(v - cr) / cr for v, cr in zip(values, crs, strict=True))
+    print(f"{name:28s} largest relative error of (V_f/V_i)^2 against CR: {100 * worst:.2f} %")
+
+# %%
+figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.5), layout="constrained")
+for name, (overlap, force, ratio) in loops.items():
+    left.plot(1e3 * overlap, 1e-3 * force, ".-", ms=2, label=f"{name}: $(V_f/V_i)^2$ = {ratio:.3f}")
+left.set_xlabel("overlap $U_n$ [mm]")
+left.set_ylabel("normal force $F_n$ [kN per m]")
+left.set_title("Force-overlap loops of one impact at 2 m/s")
+left.legend(fontsize=8)
+right.plot([0, 1], [0, 1], color="0.6", lw=1, label="eq 10: $(V_f/V_i)^2$ = CR")
+for (name, values), marker in zip(measured.items(), "osd", strict=True):
+    right.plot(crs, values, marker, label=name)
+right.set_xlabel("CR")
+right.set_ylabel("measured $(V_f/V_i)^2$")
+right.set_title("One impact's energy ratio against CR")
+right.legend(fontsize=8)
+figure.savefig(OUT / "01_contact_laws.png", dpi=110)
+print(f"figure: {OUT / '01_contact_laws.png'}")
+
+# %% [markdown]
+# **Try it**: change the impact speed or the stiffness: (V_f/V_i)² stays CR (eq 10 has neither).
+# Then add gravity (`gravity=(0, -9.81)`) to `force_overlap_loop` and drop the disc from 1 m: the
+# hysteretic laws now return a little less than CR, because gravity does work m g U_max on the way
+# in that the secant unloading does not give back (docs/concepts.md, "Restitution with gravity").

@@ -1,0 +1,139 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # Tutorial 2 — Bodies: disc, clump, cluster; rolling against sliding
+#
+# The paper's three particle types (section 3.2, Figure 3):
+#
+# * **A**: a disc of radius R = 0.3 m;
+# * **B**: a *clump*, two discs of radius R whose centres are 0.36 m apart, joined rigidly;
+# * **C**: two discs of 0.3 m and 0.225 m in contact, "jointed together by rigid contact laws"
+#   (a `Cluster` with a bond, or, as the section 3 scenario builds it by default, a rigid `Clump`).
+#
+# Their *shape factor* S_f is the length over the width of the smallest rectangle around the
+# particle. Shape matters because a disc can roll: on an incline of angle α with bed friction δ, a
+# disc rolls without slipping as long as tan α ≤ 3 tan δ, with acceleration
+#
+# $$ a_{roll} = \tfrac{2}{3}\, g \sin\alpha , $$
+#
+# whatever δ, while a body that cannot roll slides at
+#
+# $$ a_{slide} = g(\sin\alpha - \cos\alpha \tan\delta) $$
+#
+# and stays put when tan α ≤ tan δ. We measure both on the same incline.
+
+# %%
+import math
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from contact_laws import ContactModel, Coulomb, HystereticCR
+from pydem_edu import Material, Segment, Simulation
+from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.plot import draw_discs
+
+QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
+OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
+OUT.mkdir(parents=True, exist_ok=True)
+
+SHAPES = {"A (disc)": ParticleShape.disc(0.3), "B (clump)": ParticleShape.clump_pair(0.3, 0.36),
+          "C (two discs)": ParticleShape.cluster_pair(0.3, 0.225)}
+rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=25.0)
+for name, shape in SHAPES.items():
+    print(f"{name:14s} discs {len(shape.discs)}, area {shape.area:.4f} m^2 (sum of discs), S_f = {shape.shape_factor:.2f}")
+
+# %% [markdown]
+# ## A disc, a clump and a pair on a 30° incline with δ = 25°
+#
+# tan 30° = 0.577 exceeds tan 25° = 0.466, so a sliding body accelerates at
+# g(sin 30° − cos 30° tan 25°) = 0.94 m/s²; and tan 30° < 3 tan 25°, so the disc rolls at
+# (2/3) g sin 30° = 3.27 m/s². Each body starts at rest, lying on the incline (the clump and the
+# pair on both of their discs; the pair, with unequal discs, tilted until both touch); we follow
+# its centre. The C pair is built here as a rigid clump (as the section 3 scenario does).
+
+# %%
+alpha = math.radians(30.0)
+delta = 25.0
+down = np.array([math.cos(alpha), -math.sin(alpha)])
+normal = np.array([math.sin(alpha), math.cos(alpha)])
+bed = Material(kn=1.5e8, ks=1.5e8, friction_deg=delta)
+incline = Segment(tuple(-2.0 * down), tuple(40.0 * down), bed)
+model = ContactModel(HystereticCR(CR=0.5), Coulomb())
+duration = 0.6 if QUICK else 1.5
+
+
+def slide_or_roll(shape: ParticleShape):
+    """Distance travelled along the incline [m] against time [s] for one body released at rest."""
+    tilt = 0.0
+    if len(shape.discs) == 2:  # lie on both discs: turn the pair until its two bottoms touch one line
+        (x0, _, r0), (x1, _, r1) = shape.discs
+        tilt = math.asin((r1 - r0) / (x1 - x0))
+    lowest = min(x * math.sin(tilt) + y * math.cos(tilt) - r for x, y, r in shape.discs)  # below the centre
+    kind = "clump" if shape.kind == "cluster" else shape.kind
+    rigid = ParticleShape(kind, shape.discs)
+    body = rigid.make(rock, position=tuple(-lowest * normal * 1.0005), angle=-alpha + tilt)
+    sim = Simulation([body], [incline], particle_model=model, wall_model=model)
+    start = sim.bodies.position[0].copy()
+    times, travelled = [0.0], [0.0]
+    every = max(1, round(0.01 / sim.dt))
+    while sim.time < duration:
+        sim.run(steps=every)
+        times.append(sim.time)
+        travelled.append(float((sim.bodies.position[0] - start) @ down))
+    return np.array(times), np.array(travelled), sim
+
+
+g = 9.81
+theory = {"roll": 2.0 / 3.0 * g * math.sin(alpha),
+          "slide": g * (math.sin(alpha) - math.cos(alpha) * math.tan(math.radians(delta)))}
+results = {name: slide_or_roll(shape) for name, shape in SHAPES.items()}
+for name, (t, s, _) in results.items():
+    late = t > 0.2 * duration  # after the first contact transients
+    fitted = 2.0 * np.polyfit(t[late], s[late], 2)[0]
+    print(f"{name:14s} acceleration along the incline: {fitted:.3f} m/s^2")
+print(f"theory: rolling disc {theory['roll']:.3f} m/s^2, sliding body {theory['slide']:.3f} m/s^2")
+
+# %%
+figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2), layout="constrained")
+for name, (t, s, _) in results.items():
+    left.plot(t, s, label=name)
+t = np.linspace(0.0, duration, 50)
+left.plot(t, 0.5 * theory["roll"] * t**2, "k--", lw=1, label="(2/3) g sin α t²/2 (rolling)")
+left.plot(t, 0.5 * theory["slide"] * t**2, "k:", lw=1, label="g(sin α − cos α tan δ) t²/2 (sliding)")
+left.set_xlabel("time [s]")
+left.set_ylabel("distance down the incline [m]")
+left.set_title("Rolling against sliding: α = 30°, δ = 25°")
+left.legend(fontsize=8)
+for k, (name, shape) in enumerate(SHAPES.items()):
+    body = ParticleShape("clump" if shape.kind != "disc" else "disc", shape.discs).make(rock, position=(1.6 * k, 0.0))
+    sim = Simulation([body], [], gravity=(0.0, 0.0))
+    draw_discs(right, sim.disc_positions, sim.discs.radius).set_facecolor(f"C{k}")
+    right.text(1.6 * k, -0.55, f"{name}\nS_f = {shape.shape_factor:.2f}", ha="center", va="top", fontsize=9)
+right.set_xlim(-0.6, 4.2)
+right.set_ylim(-1.0, 0.6)
+right.set_aspect("equal")
+right.set_axis_off()
+right.set_title("The paper's particle types (Figure 3)")
+figure.savefig(OUT / "02_bodies.png", dpi=110)
+print(f"figure: {OUT / '02_bodies.png'}")
+
+# %% [markdown]
+# The disc runs away at (2/3) g sin α: rolling costs no friction work. The clump and the pair slide
+# at g(sin α − cos α tan δ), three times slower. This is the paper's section 3.2 in miniature: the
+# more a particle can roll, the further the avalanche runs (A > B > C).
+#
+# **Try it**: lower δ until tan α > 3 tan δ: the disc now slips while it rolls. Raise δ above 30°:
+# the clump stops, the disc still rolls.
