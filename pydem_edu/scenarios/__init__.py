@@ -2,6 +2,7 @@
 
 from pydem_edu.scenarios.banton2009 import TABLE2, Section3Geometry, Table2Model, preset
 from pydem_edu.scenarios.column_collapse import column_collapse
-from pydem_edu.scenarios.small_avalanche import at_rest, small_avalanche
+from pydem_edu.scenarios.small_avalanche import at_rest, follow_to_rest, small_avalanche
 
-__all__ = ["TABLE2", "Section3Geometry", "Table2Model", "at_rest", "column_collapse", "preset", "small_avalanche"]
+__all__ = ["TABLE2", "Section3Geometry", "Table2Model", "at_rest", "column_collapse", "follow_to_rest", "preset",
+           "small_avalanche"]

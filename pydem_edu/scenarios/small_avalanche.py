@@ -40,14 +40,15 @@ def small_avalanche(
 
     ``n_rows`` layers parallel to the slope of ``n_columns`` particles each; sizes scaled by a
     factor uniform in [1 - dispersity/2, 1 + dispersity/2].  ``particle_type``: ``"A"`` discs of
-    radius R = mean_radius, ``"B"`` clumps of two R discs 1.2 R apart (the paper's types).
+    radius R = mean_radius, ``"B"`` clumps of two R discs 1.2 R apart, ``"C"`` rigid pairs of an R
+    disc and a 0.75 R disc in contact (the paper's types).
     """
-    if particle_type not in ("A", "B"):
-        raise ValueError(f"particle_type = {particle_type!r}; allowed: 'A' (discs), 'B' (clumps)")
+    if particle_type not in ("A", "B", "C"):
+        raise ValueError(f"particle_type = {particle_type!r}; allowed: 'A' (discs), 'B' (clumps), 'C' (pairs)")
     rng = np.random.default_rng(seed)
     alpha = math.radians(slope_deg)
     r_max = mean_radius * (1.0 + 0.5 * dispersity)
-    length = 2.0 * r_max * (1.6 if particle_type == "B" else 1.0)  # extent along the slope
+    length = 2.0 * r_max * {"A": 1.0, "B": 1.6, "C": 1.75}[particle_type]  # extent along the slope
     spacing = length * 1.01
     layer = 2.0 * r_max * 1.01
     rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=particle_friction_deg)
@@ -75,6 +76,10 @@ def small_avalanche(
             center = top + s * down + h * up_normal
             if particle_type == "A":
                 bodies.append(Disc(mean_radius * scale, rock, position=center))
+            elif particle_type == "C":
+                r1, r2 = mean_radius * scale, 0.75 * mean_radius * scale
+                bodies.append(Clump([(-0.5 * (r1 + r2), 0.0, r1), (0.5 * (r1 + r2), 0.0, r2)], rock,
+                                    position=center, angle=-alpha))
             else:
                 half = 0.6 * mean_radius * scale
                 bodies.append(Clump([(-half, 0.0, mean_radius * scale), (half, 0.0, mean_radius * scale)], rock,
@@ -90,3 +95,28 @@ def small_avalanche(
 def at_rest(sim: Simulation, speed: float = 0.05) -> bool:
     """True when no body moves faster than ``speed`` [m/s] (the stopping criterion of the demo)."""
     return bool(np.max(np.hypot(*sim.bodies.velocity.T)) < speed)
+
+
+def follow_to_rest(sim: Simulation, max_time: float = 30.0, interval: float = 0.1, gap_diameters: float = 10.0,
+                   speed: float = 0.1) -> dict[str, np.ndarray]:
+    """Run ``sim`` until :func:`at_rest` (after 2 s) or ``max_time`` [s], recording every ``interval`` s.
+
+    Returns arrays ``time`` [s], ``front`` (the last body before a gap wider than ``gap_diameters``
+    mean disc diameters, the paper's gap rule scaled to a small avalanche) and ``centre`` (the
+    mass-weighted mean x) [m], and ``friction`` (the ledger's frictional work so far) [J].
+    """
+    from pydem_edu.measure.deposit import gap_rule_extent
+
+    diameter = 2.0 * float(np.mean(sim.discs.radius))
+    series: dict[str, list[float]] = {"time": [], "front": [], "centre": [], "friction": []}
+    every = max(1, round(interval / sim.dt))
+    while sim.time < max_time:
+        sim.run(steps=every)
+        x = sim.bodies.position[:, 0]
+        series["time"].append(sim.time)
+        series["front"].append(gap_rule_extent(x, gap_diameters * diameter)[1])
+        series["centre"].append(float(np.average(x, weights=sim.bodies.mass)))
+        series["friction"].append(sim.energy.dissipated_friction)
+        if sim.time > 2.0 and at_rest(sim, speed=speed):
+            break
+    return {k: np.array(v) for k, v in series.items()}
