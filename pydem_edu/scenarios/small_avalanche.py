@@ -34,6 +34,8 @@ def small_avalanche(
     CRs: float = 0.3,
     particle_type: str = "B",
     seed: int = 1,
+    particle_model: ContactModel | None = None,
+    wall_model: ContactModel | None = None,
     **simulation_options: object,
 ) -> Simulation:
     """Particles in layers resting on the slope, the lowest at ``release_height`` [m] above the flat.
@@ -41,7 +43,9 @@ def small_avalanche(
     ``n_rows`` layers parallel to the slope of ``n_columns`` particles each; sizes scaled by a
     factor uniform in [1 - dispersity/2, 1 + dispersity/2].  ``particle_type``: ``"A"`` discs of
     radius R = mean_radius, ``"B"`` clumps of two R discs 1.2 R apart, ``"C"`` rigid pairs of an R
-    disc and a 0.75 R disc in contact (the paper's types).
+    disc and a 0.75 R disc in contact (the paper's types).  ``particle_model`` and ``wall_model``
+    replace the default ``HystereticCR(CRd) + Coulomb`` and ``HystereticCR(CRs) + Coulomb`` (to try
+    another law).
     """
     if particle_type not in ("A", "B", "C"):
         raise ValueError(f"particle_type = {particle_type!r}; allowed: 'A' (discs), 'B' (clumps), 'C' (pairs)")
@@ -86,8 +90,8 @@ def small_avalanche(
                                     position=center, angle=-alpha))
     return Simulation(
         bodies, walls,
-        particle_model=ContactModel(HystereticCR(CR=CRd), Coulomb()),
-        wall_model=ContactModel(HystereticCR(CR=CRs), Coulomb()),
+        particle_model=particle_model or ContactModel(HystereticCR(CR=CRd), Coulomb()),
+        wall_model=wall_model or ContactModel(HystereticCR(CR=CRs), Coulomb()),
         **simulation_options,
     )
 

@@ -1,0 +1,72 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # Tutorial 8 — The chute experiments 87, 97 and 117 (paper §4.3, Figures 9–12)
+#
+# Savage & Hutter (1991) and Hutter et al. (1995) released granular masses down a 10 cm wide chute:
+# an incline (50° or 60°), a curved part and a horizontal run-out. Banton et al. simulated three of
+# their experiments with the measured properties of the materials (Tables 3–5) and *no damping*:
+#
+# | experiment | material | lining | α | δ | CRs = Re² |
+# |---|---|---|---|---|---|
+# | 87 | vestolen clumps, d/R = 1.2 | drawing paper | 50° | 19° | 0.61² |
+# | 97 | vestolen clumps | sandpaper | 50° | 28.5° | 0.54² |
+# | 117 | glass discs | drawing paper | 60° | 26° | 0.48² |
+#
+# The chute's dimensions are not in the paper; ours, and why, are in docs/section4.md.
+#
+# Quick version: particles three times the size (nine times fewer), about 15 s each.
+# `PYDEM_EDU_FULL=1`: the paper's particle numbers (1839, 2740, 4042; four to six minutes each).
+
+# %%
+import csv
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from pydem_edu.plot.section4 import edges_comparison
+from pydem_edu.runs.chute import run_chute
+from pydem_edu.scenarios.chute import ChuteScenario
+
+QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
+OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
+OUT.mkdir(parents=True, exist_ok=True)
+
+# %%
+results = {}
+for name in ("exp87", "exp97", "exp117"):
+    scenario = ChuteScenario.from_preset(name, **({"particle_scale": 3.0} if QUICK else {}))
+    out = OUT / f"08_{name}"
+    out.mkdir(exist_ok=True)
+    metrics = run_chute(scenario, out, progress=False, vtk=False, animation=False)
+    ours = metrics["ours"]
+    with (out / "timeseries.csv").open() as handle:
+        table = list(csv.DictReader(handle))
+    series = {key: [float(row[key]) for row in table] for key in table[0]}
+    results[name] = {"metrics": metrics, "series": series}
+    print(f"{name}: {metrics['bodies']} particles; run-out {ours['runout_m']:.2f} m, deposit {ours['deposit_length_m']:.2f} m, "
+          f"front on the flat after {ours['t_flat_s']:.2f} s, at rest after {ours['t_rest_s']:.2f} s; "
+          f"ejected (touching nothing while flowing) {100 * ours['flowing_airborne_fraction']:.0f} %"
+          + ("; front held by the end stop" if ours["front_at_stop"] else ""))
+
+# %% [markdown]
+# What the paper reports, and what to look for in `08_exp*/chute.png` and the figure below:
+# experiment 87 reaches the horizontal plane after about 0.6 s and stops after about 1.44 s; 97,
+# on sandpaper, runs shorter, with an asymmetric deposit and many ejected particles; 117, glass
+# beads on a steeper incline, runs out furthest. Our glass discs roll on along the flat bed (a
+# perfect disc loses nothing by rolling) and reach the end of the run-out.
+
+# %%
+figure = edges_comparison(results)
+figure.savefig(OUT / "08_edges.png", dpi=110)
+print(f"figure: {OUT / '08_edges.png'} (and 08_exp*/chute.png, edges.png)")

@@ -1,0 +1,166 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # Tutorial 9 — Writing your own contact law
+#
+# A contact law in pydem-edu is a small class over a *batch* of contacts (`contact_laws/base.py`):
+# it receives arrays (overlap U_n, its increment, the stiffness K_n, the effective mass, ...) and
+# its own per-contact history arrays, and returns the force arrays and the new history. It never
+# sees the bodies: the engine builds the batch. A law in a package of your own becomes available
+# by name to every scenario through the entry-point group `pydem_edu.contact_laws`.
+#
+# We write a *stiffening* (Hertz-like) elastic spring,
+#
+# $$ F_n = K_n\, U_0 \left(\frac{U_n}{U_0}\right)^{3/2}, $$
+#
+# put it in a package `my_laws` with its entry point, check it with `check_contact_law` (the same
+# property suite the built-in laws pass, as scikit-learn's `check_estimator` does for estimators),
+# and swap it into the small avalanche of tutorial 3.
+
+# %%
+import os
+import sys
+import textwrap
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+import contact_laws
+from contact_laws import ContactModel, Coulomb, HystereticCR
+from contact_laws.testing import check_contact_law
+from pydem_edu.scenarios import follow_to_rest, small_avalanche
+
+QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
+OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
+OUT.mkdir(parents=True, exist_ok=True)
+
+# %% [markdown]
+# ## The package
+#
+# Two files: the law, and the `pyproject.toml` that declares it under the entry-point group. After
+# `pip install -e tutorial_output/my_laws`, `contact_laws.get("stiffening_spring")` finds it with no
+# import in your scenario. Here we put the package on `sys.path` and register it by hand, which is
+# what the entry point does when the package is installed.
+
+# %%
+package = OUT / "my_laws"
+(package / "my_laws").mkdir(parents=True, exist_ok=True)
+(package / "pyproject.toml").write_text(textwrap.dedent('''
+    [project]
+    name = "my-laws"
+    version = "0.1"
+    dependencies = ["pydem-edu"]
+
+    [project.entry-points."pydem_edu.contact_laws"]
+    stiffening_spring = "my_laws.stiffening:StiffeningSpring"
+'''))
+(package / "my_laws" / "__init__.py").write_text("")
+(package / "my_laws" / "stiffening.py").write_text(textwrap.dedent('''
+    """A stiffening elastic normal spring (Hertz-like): F_n = K_n U_0 (U_n / U_0)^(3/2)."""
+
+    import numpy as np
+
+    from contact_laws.base import NormalLaw, require_in_range
+
+
+    class StiffeningSpring(NormalLaw):
+        r"""F_n = K_n U_0 (U_n/U_0)^{3/2}: softer than K_n below U_0, stiffer above; elastic.
+
+        Parameters: ``reference_overlap`` U_0 [m] > 0, where the spring has the secant stiffness
+        K_n.  History per contact: none.  Stored energy: (2/5) F_n U_n.  The tangent stiffness is
+        (3/2) K_n (U_n/U_0)^(1/2): ``stiffness_factor`` assumes U_n <= 4 U_0 (3 K_n).
+        """
+
+        def __init__(self, reference_overlap: float = 1e-3) -> None:
+            self.reference_overlap = require_in_range("reference_overlap", reference_overlap, 0.0, np.inf,
+                                                      low_inclusive=False, unit="m")
+
+        def get_params(self):
+            return {"reference_overlap": self.reference_overlap}
+
+        def normal_force(self, batch, history):
+            u0 = self.reference_overlap
+            overlap = np.maximum(batch.overlap, 0.0)
+            return batch.kn * u0 * (overlap / u0) ** 1.5, history
+
+        def stored_energy(self, batch, normal_force, history):
+            return 0.4 * normal_force * np.maximum(batch.overlap, 0.0)
+
+        def stiffness_factor(self):
+            return 3.0
+
+        def expected_energy_ratio(self):
+            return 1.0
+'''))
+sys.path.insert(0, str(package))
+from my_laws.stiffening import StiffeningSpring  # noqa: E402
+
+if "stiffening_spring" not in contact_laws.available():
+    contact_laws.register("stiffening_spring", StiffeningSpring)
+law = contact_laws.make("stiffening_spring", reference_overlap=1e-3)
+print(law, "registered as 'stiffening_spring'")
+
+# %% [markdown]
+# ## The property suite
+#
+# `check_contact_law` checks shapes and independence of the contacts in a batch, and runs single
+# impacts (disc–wall and disc–disc, three speeds and stiffnesses) through the engine: an elastic
+# law must return (V_f/V_i)² = 1 within 3 %, and no law may create energy. It raises an
+# AssertionError listing the failures, or returns what it measured.
+
+# %%
+report = check_contact_law(law)
+print({k: v for k, v in report.items() if k != "law"})
+
+# %% [markdown]
+# ## Swapped into the small avalanche
+#
+# Particle contacts with the stiffening spring (elastic, as CRd = 1) and the bed with
+# `HystereticCR(CR=1)`, against the default linear `HystereticCR(CR=1)` for both. The hysteretic
+# law with CR = 1 is a linear spring, so the only difference is the shape of the force–overlap
+# curve. Being elastic, neither dissipates in the normal direction: friction does it all.
+
+# %%
+bed = ContactModel(HystereticCR(CR=1.0), Coulomb())
+runs = {}
+for name, particles in (("linear (HystereticCR, CR = 1)", ContactModel(HystereticCR(CR=1.0), Coulomb())),
+                        ("stiffening spring", ContactModel(law, Coulomb()))):
+    sim = small_avalanche(n_rows=3 if QUICK else 6, n_columns=8 if QUICK else 20, particle_type="C",
+                          particle_model=particles, wall_model=bed)
+    runs[name] = follow_to_rest(sim, max_time=8.0 if QUICK else 60.0)
+    print(f"{name:32s} kernel {sim.kernel:8s} centre of mass at the end x = {runs[name]['centre'][-1]:5.1f} m")
+
+# %% [markdown]
+# `sim.kernel` shows `numpy` for the new law: the compiled kernel only knows the built-in laws'
+# one-contact twins (`scalar_twin()`), and any other law runs through the NumPy reference path,
+# correct but slower. To make yours fast, give it a `scalar_twin()` (docs/concepts.md).
+
+# %%
+figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2), layout="constrained")
+u = np.linspace(0.0, 3e-3, 100)
+k_n = 7.5e7
+left.plot(1e3 * u, 1e-3 * k_n * u, label="linear: K_n U_n")
+left.plot(1e3 * u, 1e-3 * k_n * 1e-3 * (u / 1e-3) ** 1.5, label="stiffening: K_n U_0 (U_n/U_0)^1.5")
+left.set_xlabel("overlap [mm]")
+left.set_ylabel("normal force [kN per m]")
+left.set_title("The two laws")
+left.legend(fontsize=8)
+for name, series in runs.items():
+    right.plot(series["time"], series["centre"], label=name)
+right.set_xlabel("time [s]")
+right.set_ylabel("x of the centre of the mass [m]")
+right.set_title("The small avalanche with each")
+right.legend(fontsize=8)
+figure.savefig(OUT / "09_your_own_contact_law.png", dpi=110)
+print(f"figure: {OUT / '09_your_own_contact_law.png'}")
