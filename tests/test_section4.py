@@ -187,3 +187,21 @@ def test_quick_repose_runs_through_the_cli(tmp_path, capsys):
     assert 5.0 < study["mean_deg"] < 45.0 and study["runs"][0]["at_rest"]
     assert (out / "repose.png").exists()
     assert "repose angle" in capsys.readouterr().out
+
+
+def test_calibration_bisects_phi_m_towards_the_target(monkeypatch):
+    import pydem_edu.runs.repose as repose
+
+    calls = []
+
+    def fake_study(scenario, seeds, log=None):  # a monotonic angle(phi_m) with a known inverse
+        calls.append(scenario.friction_deg)
+        angle = 10.0 + 0.8 * scenario.friction_deg
+        return {"mean_deg": angle, "std_deg": 0.0}
+
+    monkeypatch.setattr(repose, "repose_study", fake_study)
+    result = repose.calibrate_friction(ReposeScenario(material="glass"), target_deg=31.2, tolerance_deg=0.1)
+    assert result["phi_m"] == pytest.approx(26.5, abs=0.13) and abs(result["angle_deg"] - 31.2) <= 0.1
+    assert calls[:2] == [25.0, 35.0] and len(result["history"]) == len(calls)  # mid-range of [5, 45], then up
+    with pytest.raises(ValueError, match="low"):
+        repose.calibrate_friction(ReposeScenario(), 30.0, low=50.0, high=40.0)

@@ -47,7 +47,7 @@ if QUICK:
     angles = (20.0, 25.0, 30.0, 35.0)
     rows = []
     for angle in angles:
-        sim = small_avalanche(n_rows=4, n_columns=12, particle_type="C", particle_friction_deg=angle,
+        sim = small_avalanche(n_rows=3, n_columns=10, particle_type="C", particle_friction_deg=angle,
                               bed_friction_deg=angle, CRd=1.0, CRs=1.0)
         start = np.average(sim.bodies.position, axis=0, weights=sim.bodies.mass)
         series = follow_to_rest(sim, max_time=30.0)

@@ -43,7 +43,7 @@ CASES = {"model 3: CRd = 1, CRs = 1": (1.0, 1.0), "model 13: CRd = 0.2, CRs = 1"
 if QUICK:
     runs = {}
     for name, (crd, crs) in CASES.items():
-        sim = small_avalanche(n_rows=4, n_columns=12, particle_type="C", CRd=crd, CRs=crs)
+        sim = small_avalanche(n_rows=3, n_columns=10, particle_type="C", CRd=crd, CRs=crs)
         series = follow_to_rest(sim, max_time=30.0)
         ledger = sim.energy
         runs[name] = (series, sim)
