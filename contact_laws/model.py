@@ -19,6 +19,8 @@ class ContactModel:
     bond : a :class:`~contact_laws.bond.Bond` for bonded pairs (clusters), default ``Bond()``
         (unbreakable); only the particle model's bond is used.
 
+    Notes
+    -----
     The model keeps no state: the history arrays of its laws are namespaced
     ``"normal.<field>"`` and ``"tangential.<field>"`` and owned by the engine.
     """

@@ -25,6 +25,8 @@ class WaltonBraun(NormalLaw):
     ----------
     CR : coefficient of rebound in (0, 1].
 
+    Notes
+    -----
     The unloading stiffness is K_n/CR, so the stable time step shrinks by sqrt(CR)
     (:meth:`stiffness_factor` = 1/CR).
     History per contact: ``max_overlap`` U_max [m].
