@@ -39,7 +39,7 @@ nav:
   - Performance: performance.md
   - Results:
       - Table 2: results/table2.md
-      - Table 2 (paper scale): results/paper-scale/table2.md
+      - Table 2 (quick version): results/quick/table2.md
       - Section 4: results/section4.md
   - Tutorials:
       - 1 Contact laws: tutorials/01_contact_laws.py
