@@ -16,7 +16,8 @@ plugins:
   - search
   - mkdocs-jupyter:
       include: ["tutorials/*.py"]
-      execute: false
+      execute: true
+      allow_errors: false
       include_source: true
   - mkdocstrings:
       handlers:

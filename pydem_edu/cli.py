@@ -11,6 +11,7 @@ cluster), ``demo`` (a small clump avalanche) and ``bench`` (throughput beside LA
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -292,6 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("MPLBACKEND", "Agg")  # the commands write figures to files, never to a window
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)

@@ -25,10 +25,6 @@
 import os
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 from pydem_edu.plot.section4 import repose_figure
 from pydem_edu.runs.repose import calibrate_friction, repose_study
 from pydem_edu.scenarios.repose import PAPER_REPOSE, ReposeScenario

@@ -30,10 +30,6 @@ import csv
 import os
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 from pydem_edu.plot.section4 import edges_comparison
 from pydem_edu.runs.chute import run_chute
 from pydem_edu.scenarios.chute import ChuteScenario

@@ -1,4 +1,4 @@
-"""Figures (matplotlib, Agg backend when there is no display)."""
+"""Figures (matplotlib; without a display, matplotlib draws with its Agg backend)."""
 
 from pydem_edu.plot.snapshots import avalanche_figure, draw_discs, draw_walls
 

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import EllipseCollection
@@ -86,3 +84,9 @@ def avalanche_figure(times: Sequence[float], centers: Sequence[np.ndarray], spee
     ax_energy.legend(fontsize=8)
     ax_energy.grid(alpha=0.3)
     return fig
+
+
+def save_figure(figure: plt.Figure, path: str | Path, dpi: int = 110) -> None:
+    """Write ``figure`` to ``path`` and close it (a long run or a sweep worker draws many)."""
+    figure.savefig(path, dpi=dpi)
+    plt.close(figure)

@@ -40,6 +40,7 @@ import numpy as np
 from pydem_edu.io.files import write_csv, write_json
 from pydem_edu.measure.deposit import deposit_metrics, gap_rule_extent
 from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
+from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.progress import ProgressBar
 from pydem_edu.scenarios.avalanche import AvalancheScenario, PreparedAvalanche, pack, prepare
 
@@ -310,9 +311,9 @@ def _write_outputs(prepared: PreparedAvalanche, record: RunRecord, metrics: dict
         if figures:
             figure = avalanche_snapshots(record.frames, sim.discs.radius, sim.walls, record.window, record.window_state,
                                          record.flow, title=title, paper=metrics["paper"], ours=metrics["ours"])
-            figure.savefig(out / "avalanche.png", dpi=110)
+            save_figure(figure, out / "avalanche.png", dpi=110)
             figure = timeseries_figure(record.series, title=title)
-            figure.savefig(out / "timeseries.png", dpi=110)
+            save_figure(figure, out / "timeseries.png", dpi=110)
         if animation:
             from pydem_edu.plot.animation import write_animation
 

@@ -39,6 +39,7 @@ from pydem_edu.io.files import write_csv, write_json
 from pydem_edu.measure.deposit import gap_rule_extent
 from pydem_edu.measure.flow import particle_view
 from pydem_edu.packing.redf import Packing, redf_pack
+from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.progress import ProgressBar
 from pydem_edu.scenarios.chute import ChuteScenario
 from pydem_edu.simulation import Simulation
@@ -285,9 +286,9 @@ def _write_outputs(sim: Simulation, scenario: ChuteScenario, record: _Record, me
         from pydem_edu.plot.section4 import chute_snapshots, edges_figure
 
         figure = chute_snapshots(record.frames, sim.discs.radius, sim.walls, title=title, ours=metrics["ours"])
-        figure.savefig(out / "chute.png", dpi=110)
+        save_figure(figure, out / "chute.png", dpi=110)
         figure = edges_figure(record.series, title=title, paper=metrics["paper"], ours=metrics["ours"])
-        figure.savefig(out / "edges.png", dpi=110)
+        save_figure(figure, out / "edges.png", dpi=110)
     if animation:
         from pydem_edu.plot.animation import write_animation
 

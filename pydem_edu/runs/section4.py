@@ -26,6 +26,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from pydem_edu.io.files import _atomic_write, prepare_output_directory
+from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.chute import SECTION4_QUANTITIES, run_chute
 from pydem_edu.runs.repose import repose_study
 from pydem_edu.scenarios.chute import EXPERIMENTS, ChuteScenario
@@ -43,7 +44,7 @@ def _repose(material: str, quick: bool, seeds: tuple[int, ...], out: str) -> dic
     first = study["runs"][0]
     figure = repose_figure(first["centres"], first["radii"], first["walls"], first["fit"],
                            title=f"{material}, phi_m = {scenario.friction_deg:g} deg, seed {seeds[0]}")
-    figure.savefig(Path(out) / f"repose_{material}.png", dpi=110)
+    save_figure(figure, Path(out) / f"repose_{material}.png", dpi=110)
     for run in study["runs"]:
         for key in ("centres", "radii", "walls", "fit"):
             run.pop(key)

@@ -24,6 +24,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from pydem_edu.io.files import _atomic_write, prepare_output_directory, write_csv
+from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.avalanche import TABLE2_QUANTITIES, run_avalanche
 from pydem_edu.scenarios.avalanche import AvalancheScenario, pack
 from pydem_edu.scenarios.banton2009 import TABLE2, preset
@@ -157,4 +158,4 @@ def _write_tables(out: Path, results: list[dict], quick: bool, workers: int, tot
         from pydem_edu.plot.section3 import friction_sweep_figure
 
         figure = friction_sweep_figure(friction_rows, title="Figure 7: C-type particles, phi_m = delta, CRd = CRs = 1")
-        figure.savefig(out / "figure7.png", dpi=110)
+        save_figure(figure, out / "figure7.png", dpi=110)

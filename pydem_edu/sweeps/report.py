@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from pydem_edu.io.files import _atomic_write
+from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.sweeps.index import SweepIndex
 
 #: metrics plotted when none are named: section 3's Figure 7 panels, or section 4's chute numbers
@@ -81,14 +82,11 @@ def sweep_report(directory: str | Path, x: str | None = None, metrics: Sequence[
     _atomic_write(directory / "report.md", "\n".join(lines))
 
     figure = _figure(rows, x, [p for p in swept if p != x], chosen)
-    figure.savefig(directory / "report.png", dpi=110)
+    save_figure(figure, directory / "report.png", dpi=110)
     return [directory / "report.csv", directory / "report.md", directory / "report.png"]
 
 
 def _figure(rows: list[dict], x: str, others: list[str], metrics: list[str]):
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     done = [row for row in rows if row["status"] == "done" and row["metrics"]]
