@@ -61,10 +61,13 @@ else:
     print(f"Figure 7 and Table 2 in {OUT / '04_table2'}")
 
 # %% [markdown]
-# More friction makes the mass stop higher: its centre travels less far and along a steeper line
-# (G rises towards the friction angle). Whether the front follows, or a few grains still run ahead,
-# is where small avalanches and the paper's 1735-particle ones differ: the paper's plateau above
-# 29° comes from blocks of locked particles, which need a deep mass to form.
+# Read the figure against the paper's Figure 7. From 20° to 30° more friction makes the mass stop
+# higher: its centre travels less far and along a steeper line (G rises). In our runs of this
+# small avalanche (one packing, about 30 pairs) the centre ran further again at 35°, as the
+# paper's runout rises again above 29° where locked blocks of particles slide over a thin basal
+# layer. With so few particles one realization cannot tell that effect from scatter: add
+# `seed=` values to `small_avalanche` (or run `pydem-edu sweep` over `seed`) and look at the spread,
+# or run the full version, whose models 3-9 at paper scale are in docs/results/table2.md.
 
 # %%
 if QUICK:
