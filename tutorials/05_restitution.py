@@ -57,6 +57,9 @@ else:
 # Where the energy goes tells the story: with CR = 1 only friction dissipates; lowering CRs makes
 # every impact on the bed lose 80 % of its normal energy, the mass stays in contact with the bed and
 # friction acts on it all the time; lowering CRd as well removes the agitation between grains.
+# In our runs models 14 and 15 nearly coincide: once the bed takes the energy, the grains' own
+# rebound has little left to act on. The paper's model 15 runs much shorter than its model 14; our
+# paper-scale runs (docs/results/table2.md) do not reproduce that either (docs/section3.md).
 
 # %%
 if QUICK:
