@@ -41,6 +41,11 @@ from pydem_edu.state import BodyArrays, assemble
 from pydem_edu.validation import require_in_range, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
 
+try:  # the compiled contact kernel needs Numba; without it every simulation runs through NumPy
+    from pydem_edu.contacts import compiled as _compiled
+except ImportError as _error:  # pragma: no cover
+    _compiled, _COMPILED_IMPORT_ERROR = None, _error
+
 #: engine-kept history of every contact (beside the laws' own fields): the overlap of the last
 #: step (for dU_n), and, for the energy ledger, the applied forces and stored energies
 _ENGINE_FIELDS = ("overlap",)
@@ -511,15 +516,13 @@ class Simulation:
             raise ValueError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
         if kernel == "numpy":
             return "numpy"
-        try:
-            from pydem_edu.contacts import compiled
-        except ImportError as error:  # numba missing or broken
+        if _compiled is None:  # numba missing or broken
             if kernel == "compiled":
-                raise ImportError(f"kernel='compiled' needs Numba ({error}); use kernel='numpy'") from error
+                raise ImportError(f"kernel='compiled' needs Numba ({_COMPILED_IMPORT_ERROR}); use kernel='numpy'")
             return "numpy"
         codes = {}
         for name, model in (("particle_model", self.particle_model), ("wall_model", self.wall_model)):
-            codes[name] = compiled.law_codes(model.normal, model.tangential)
+            codes[name] = _compiled.law_codes(model.normal, model.tangential)
             if codes[name] is None and kernel == "compiled":
                 raise ValueError(
                     f"kernel='compiled': {name} = {model!r} has a law without a compiled twin "
@@ -657,22 +660,20 @@ class Simulation:
                                  arm_x: np.ndarray | None, arm_y: np.ndarray | None, is_wall: bool,
                                  force: np.ndarray, moment: np.ndarray) -> None:
         """:meth:`_contact_forces` through the compiled loop; adds to ``force`` and ``moment`` in place."""
-        from pydem_edu.contacts import compiled
-
         track = self.track_energy
         if is_wall:
             w = self._wall_arrays
-            rows, overlap, n_x, n_y, signed = compiled.disc_walls(
+            rows, overlap, n_x, n_y, signed = _compiled.disc_walls(
                 x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
                 w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, track)
         else:
-            rows, overlap, n_x, n_y, signed = compiled.disc_pairs(
+            rows, overlap, n_x, n_y, signed = _compiled.disc_pairs(
                 x, y, contact_set.first, contact_set.second, contact_set.radius_sum, track)
         history = contact_set.history
         model = contact_set.model
         normal_code, (p0, p1), tangential_code, q0 = self._law_codes["wall_model" if is_wall else "particle_model"]
         (new, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
-         worst) = compiled.contact_forces(
+         worst) = _compiled.contact_forces(
             is_wall, rows, overlap, n_x, n_y, signed,
             contact_set.first, contact_set.second, contact_set.body_first, contact_set.body_second,
             contact_set.radius_first, contact_set.radius_sum, contact_set.smaller_radius,

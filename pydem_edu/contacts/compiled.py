@@ -75,14 +75,16 @@ def _tangential(code, p0, shear_increment, ks, tan_friction, normal_force, h):
 
 
 @njit(cache=True)
+def _geometry_buffers(n, signed):
+    """Room for n contacts: (rows, overlap, n_x, n_y, signed overlap of every candidate or empty)."""
+    return np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n), np.empty(n if signed else 0)
+
+
+@njit(cache=True)
 def disc_pairs(x, y, first, second, radius_sum, signed):
     """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_pairs`: (rows, overlap, n_x, n_y, signed overlap)."""
     n = first.shape[0]
-    rows = np.empty(n, dtype=np.int64)
-    overlap = np.empty(n)
-    normal_x = np.empty(n)
-    normal_y = np.empty(n)
-    signed_overlap = np.empty(n if signed else 0)
+    rows, overlap, normal_x, normal_y, signed_overlap = _geometry_buffers(n, signed)
     count = 0
     for i in range(n):
         dx = x[first[i]] - x[second[i]]
@@ -164,11 +166,7 @@ def wall_distance(px, py, kind, p0x, p0y, p1x, p1y, angle0, span, cap0, cap1, si
 def disc_walls(x, y, disc, wall, radius, kind, p0, p1, angle0, span, caps, side, signed):
     """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_walls`: (rows, overlap, n_x, n_y, signed overlap)."""
     n = disc.shape[0]
-    rows = np.empty(n, dtype=np.int64)
-    overlap = np.empty(n)
-    normal_x = np.empty(n)
-    normal_y = np.empty(n)
-    signed_overlap = np.empty(n if signed else 0)
+    rows, overlap, normal_x, normal_y, signed_overlap = _geometry_buffers(n, signed)
     count = 0
     for i in range(n):
         w = wall[i]

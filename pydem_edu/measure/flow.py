@@ -47,6 +47,12 @@ class ParticleView:
         return int(self.mass.shape[0])
 
 
+def rms_speed(sim: Simulation) -> float:
+    """Mass-weighted root-mean-square speed [m/s] of the mobile bodies: sqrt(2 E_k / M)."""
+    mass = float(np.sum(sim.bodies.mass[~sim.bodies.fixed]))
+    return math.sqrt(2.0 * sim.kinetic_energy() / mass)
+
+
 def particle_view(sim: Simulation) -> ParticleView:
     """Centres of mass, velocities, masses and reaches of the user's particles in ``sim``."""
     bodies = sim.bodies

@@ -37,7 +37,7 @@ import numpy as np
 from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.io.files import write_csv, write_json
 from pydem_edu.measure.deposit import gap_rule_extent
-from pydem_edu.measure.flow import particle_view
+from pydem_edu.measure.flow import particle_view, rms_speed
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.progress import ProgressBar
@@ -80,11 +80,6 @@ def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, 
                      max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety,
                      skin=0.5 * scenario.mean_diameter)  # one radius: at 3 m/s a grain moves 0.04 R per step
     return sim, list(range(len(profile), len(profile) + len(gate)))
-
-
-def _rms_speed(sim: Simulation) -> float:
-    mass = float(np.sum(sim.bodies.mass[~sim.bodies.fixed]))
-    return float(np.sqrt(2.0 * sim.kinetic_energy() / mass))
 
 
 class _Record:
@@ -177,9 +172,9 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
     sim, gate = build_chute(scenario, packing)
     sim.damping = CundallLocalDamping(scenario.settle_damping)
     check = max(1, round(0.01 / sim.dt))
-    sim.run(until=lambda s: s.time > 0.05 and _rms_speed(s) < scenario.settle_speed, check_every=check,
+    sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
             max_duration=scenario.max_settle_time)
-    settle_time, settle_speed = sim.time, _rms_speed(sim)
+    settle_time, settle_speed = sim.time, rms_speed(sim)
     sim.damping = NoDamping()
     if progress:
         _log(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); releasing")

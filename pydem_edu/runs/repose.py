@@ -16,16 +16,11 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from pydem_edu.damping import CundallLocalDamping, NoDamping
+from pydem_edu.measure.flow import rms_speed
 from pydem_edu.measure.repose import repose_angle
 from pydem_edu.packing.redf import redf_pack
 from pydem_edu.scenarios.repose import ReposeScenario
 from pydem_edu.simulation import Simulation
-
-
-def _rms_speed(sim: Simulation) -> float:
-    mobile = ~sim.bodies.fixed
-    mass = float(np.sum(sim.bodies.mass[mobile]))
-    return float(np.sqrt(2.0 * sim.kinetic_energy() / mass))
 
 
 def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
@@ -49,19 +44,19 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
     sim, sides = build_pile(scenario)
     sim.damping = CundallLocalDamping(scenario.settle_damping)
     check = max(1, round(0.01 / sim.dt))
-    sim.run(until=lambda s: s.time > 0.05 and _rms_speed(s) < scenario.settle_speed, check_every=check,
+    sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
             max_duration=scenario.max_settle_time)
     sim.damping = NoDamping()
     sim.remove_walls(sides)
     release = sim.time
-    sim.run(until=lambda s: s.time - release > 0.3 and _rms_speed(s) < scenario.rest_speed, check_every=check,
+    sim.run(until=lambda s: s.time - release > 0.3 and rms_speed(s) < scenario.rest_speed, check_every=check,
             max_duration=scenario.max_duration)
     body_y = sim.bodies.position[:, 1]
     in_heap = ~sim.bodies.fixed & (body_y < scenario.base_radius + scenario.outlet_height)  # not left in the hopper
     mobile = in_heap[sim.discs.body]
     centres, radii = sim.disc_positions[mobile], sim.discs.radius[mobile]
     fit = repose_angle(centres, radii, base=scenario.base_radius, bin_width=2.0 * scenario.base_radius)
-    at_rest = _rms_speed(sim) < scenario.rest_speed
+    at_rest = rms_speed(sim) < scenario.rest_speed
     result = {"angle_deg": fit["angle_deg"],
               "left_deg": fit["left"]["angle_deg"] if fit["left"] else None,
               "right_deg": fit["right"]["angle_deg"] if fit["right"] else None,

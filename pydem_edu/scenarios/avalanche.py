@@ -37,6 +37,7 @@ from contact_laws.registry import make as make_law
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.materials import Material
+from pydem_edu.measure.flow import rms_speed
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.banton2009 import TABLE2, Section3Geometry, preset
 from pydem_edu.simulation import Simulation
@@ -342,19 +343,13 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     return sim, list(range(len(profile), len(profile) + len(box)))
 
 
-def mean_speed(sim: Simulation) -> float:
-    """Mass-weighted root-mean-square speed of the mobile bodies [m/s]."""
-    mass = float(np.sum(sim.bodies.mass[~sim.bodies.fixed]))
-    return math.sqrt(2.0 * sim.kinetic_energy() / mass)
-
-
 def prepare(scenario: AvalancheScenario, packing: Packing, progress: bool = False) -> PreparedAvalanche:
     """Build and settle under gravity in the box (step 3 of the module docstring)."""
     sim, box_walls = build(scenario, packing)
     sim.damping = CundallLocalDamping(scenario.settle_damping)
     check = max(1, round(0.05 / sim.dt))
-    sim.run(until=lambda s: s.time > 0.5 and mean_speed(s) < scenario.settle_speed, check_every=check,
+    sim.run(until=lambda s: s.time > 0.5 and rms_speed(s) < scenario.settle_speed, check_every=check,
             max_duration=scenario.max_settle_time, progress=progress)
-    settle_speed = mean_speed(sim)
+    settle_speed = rms_speed(sim)
     sim.damping = CundallLocalDamping(scenario.damping_chi) if scenario.damping_chi > 0 else NoDamping()
     return PreparedAvalanche(sim, scenario, packing, box_walls, scenario.geometry.corner, sim.time, settle_speed)

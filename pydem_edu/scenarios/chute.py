@@ -77,6 +77,15 @@ EXPERIMENTS = {
     "exp117": Experiment("exp117", "glass", 4042, 60.0, "drawing_paper", 26.0, {}),
 }
 
+def require_lab_material(material: str) -> str:
+    """Return ``material`` or raise ValueError listing the materials of Table 4 (with a close match)."""
+    if material not in LAB_MATERIALS:
+        close = difflib.get_close_matches(material, LAB_MATERIALS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"material = {material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
+    return material
+
+
 #: the quick version: particles twice the size (four times fewer) in the same chute
 QUICK = {"particle_scale": 2.0}
 
@@ -130,10 +139,7 @@ class ChuteScenario:
     dt_safety: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.material not in LAB_MATERIALS:
-            close = difflib.get_close_matches(self.material, LAB_MATERIALS, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"material = {self.material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
+        require_lab_material(self.material)
         for name in ("phi_m", "delta"):
             require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
         for name in ("CRd", "CRs"):

@@ -23,7 +23,6 @@ Contacts: HystereticCR(CRd) + Coulomb with phi_m between all particles, the fixe
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import asdict, dataclass, replace
 
@@ -35,7 +34,7 @@ from contact_laws.registry import make as make_law
 from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.materials import Material
-from pydem_edu.scenarios.chute import LAB_MATERIALS
+from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall
 
@@ -79,10 +78,7 @@ class ReposeScenario:
     dt_safety: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.material not in LAB_MATERIALS:
-            close = difflib.get_close_matches(self.material, LAB_MATERIALS, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"material = {self.material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
+        require_lab_material(self.material)
         if self.phi_m is not None:
             require_in_range("phi_m", self.phi_m, 0.0, 90.0, high_inclusive=False, unit="deg")
         if self.CRd is not None:
