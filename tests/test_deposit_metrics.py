@@ -4,9 +4,20 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pydem_edu import Segment
-from pydem_edu.measure import deposit_metrics, front_position, gap_rule_extent, rear_position, spread, thickness, travel_angle
+from pydem_edu.measure import (
+    deposit_metrics,
+    front_position,
+    gap_rule_extent,
+    rear_position,
+    solid_thickness_profile,
+    spread,
+    thickness,
+    travel_angle,
+)
 from tests.helpers import BED
 
 D = 0.6  # mean diameter [m]
@@ -80,3 +91,17 @@ def test_a_grain_in_mid_bounce_is_not_deposit_thickness():
     masses[-1] = 1e6
     assert deposit_metrics(*args, masses=masses).G == pytest.approx(math.degrees(math.atan2(350.0 - 40.0, 350.0 - 20.0)),
                                                                     abs=0.01)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(min_value=1, max_value=60), st.floats(min_value=0.5, max_value=30.0), st.integers(0, 2**31))
+def test_solid_thickness_profile_keeps_the_discs_area(count: int, bin_width: float, seed: int) -> None:
+    """The solid thickness integrates back to the discs' total area, whatever the column width."""
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform([-200.0, 0.0], [600.0, 40.0], size=(count, 2))
+    radii = rng.uniform(0.5, 2.0, size=count)
+    x, thickness = solid_thickness_profile(centres, radii, bin_width)
+    assert np.all(np.diff(x) > 0) and np.all(thickness > 0)
+    assert np.sum(thickness) * bin_width == pytest.approx(np.sum(np.pi * radii**2), rel=1e-12)
+    # every column centre lies within half a column of a disc centre
+    assert np.all(np.min(np.abs(x[:, None] - centres[None, :, 0]), axis=1) <= 0.5 * bin_width + 1e-9)

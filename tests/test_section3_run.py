@@ -101,3 +101,49 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_finishes_the_run(tmp_path, monkeyp
     with (tmp_path / "timeseries.csv").open() as handle:
         times = [float(r["time_s"]) for r in csv.DictReader(handle)]
     assert np.all(np.diff(times) > 0)  # one continuous record across the interruption
+
+
+def test_a_finished_run_reads_back_as_written(tiny_run) -> None:
+    from pydem_edu.io.runs import load_avalanche_run
+
+    run = load_avalanche_run(tiny_run)
+    with (tiny_run / "timeseries.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(run.series["time_s"]) == len(rows)
+    np.testing.assert_array_equal(run.series["X_front_m"], [float(r["X_front_m"]) for r in rows])
+    state = np.load(tiny_run / "final_state.npz")
+    np.testing.assert_array_equal(run.final["centres"], state["centres"])
+    assert run.metrics == json.loads((tiny_run / "metrics.json").read_text())
+    assert set(run.profile) == {"height_above_bed_m", "mean_downslope_velocity_mps", "particles"}
+
+
+def test_an_unfinished_run_directory_is_named_with_what_is_missing(tiny_run, tmp_path) -> None:
+    from pydem_edu.io.runs import load_avalanche_run
+
+    (tmp_path / "metrics.json").write_text((tiny_run / "metrics.json").read_text())
+    with pytest.raises(FileNotFoundError, match=r"timeseries\.csv, profile\.csv, final_state\.npz missing"):
+        load_avalanche_run(tmp_path)
+
+
+def test_a_ragged_csv_is_refused_with_its_line(tmp_path) -> None:
+    from pydem_edu.io.runs import read_csv
+
+    (tmp_path / "bad.csv").write_text("a,b\n1,2\n3\n")
+    with pytest.raises(ValueError, match="line 3: 1 cells, the header has 2"):
+        read_csv(tmp_path / "bad.csv")
+    (tmp_path / "holes.csv").write_text("a,b\n1,\n")
+    assert np.isnan(read_csv(tmp_path / "holes.csv")["b"][0])
+
+
+def test_runs_compare_in_one_figure(tiny_run) -> None:
+    import matplotlib.pyplot as plt
+
+    from pydem_edu.io.runs import load_avalanche_run
+    from pydem_edu.plot.section3 import compare_runs_figure
+
+    run = load_avalanche_run(tiny_run)
+    figure = compare_runs_figure({"tiny": run, "again": run}, title="two")
+    deposit = figure.axes[0]
+    assert len(deposit.get_lines()) == 2 * 3  # per run: the thickness and the X_rear, X_front markers
+    assert deposit.get_xlim()[0] <= run.metrics["ours"]["X_rear"] and deposit.get_xlim()[1] >= run.metrics["ours"]["X_front"]
+    plt.close(figure)

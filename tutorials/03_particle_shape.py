@@ -18,7 +18,9 @@
 #
 # The quick version (the default) runs the same three shapes in `small_avalanche`, the paper's
 # set-up shrunk about twenty-fold (a few seconds each); `PYDEM_EDU_FULL=1` runs the paper's
-# models 1–3 themselves with `run_avalanche` (about ten minutes each on one core).
+# models 1–3 themselves (`pydem-edu table2`, about 4–7 minutes each on one core, two at a time) and
+# draws the same comparison from them. Set `PYDEM_EDU_RUNS` to a directory that already holds
+# finished runs (for instance the runs behind docs/results/table2.md) and they are reused.
 
 # %%
 import os
@@ -58,16 +60,19 @@ if QUICK:
               f"after {series['time'][-1]:4.1f} s; "
               f"friction took {series['friction'][-1] / 1e6:.2f} MJ (peak rate {rate.max() / 1e6:.2f} MW)")
 else:
-    from pydem_edu.runs.avalanche import run_avalanche
-    from pydem_edu.scenarios.avalanche import AvalancheScenario
+    from pydem_edu.io.runs import load_avalanche_run
+    from pydem_edu.runs.table2 import run_table2
 
-    runs = {}
-    for model in ("model1", "model2", "model3"):
-        out = OUT / f"03_{model}"
-        out.mkdir(exist_ok=True)
-        metrics = run_avalanche(AvalancheScenario.from_preset(model), out, progress=True, vtk=False, animation=False)
-        print(f"{model}: L = {metrics['ours']['L']:.0f} m (paper {metrics['paper']['L']:.0f} m), "
-              f"figures in {out}")
+    # The paper-scale runs go to PYDEM_EDU_RUNS (default tutorial_output/paper_runs); tutorials 3, 4
+    # and 5 share it, so a model that one of them finished is not run again.
+    RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
+    results = run_table2(OUT / "03_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True)
+    runs = {f"type {kind} (model {k})": load_avalanche_run(RUNS / f"model{k}") for k, kind in ((1, "A"), (2, "B"), (3, "C"))}
+    for name, run in runs.items():
+        ours, paper = run.metrics["ours"], run.metrics["paper"]
+        print(f"{name}: L = {ours['L']:.0f} m (paper {paper['L']:.0f}), G = {ours['G']:.1f} deg (paper {paper['G']:.1f}), "
+              f"friction took {run.series['dissipated_friction_J'][-1] / 1e9:.2f} GJ per m "
+              f"(peak rate {run.series['friction_power_W'].max() / 1e6:.0f} MW per m)")
 
 # %% [markdown]
 # In the small avalanche, as in the paper, the discs carry their mass furthest: a disc rolls, and
@@ -75,6 +80,16 @@ else:
 # takes from the clumps and pairs, which slide on the bed and on each other (the frictional work
 # rate of Figure 5 peaks higher for B and C). The pairs (C), the least able to roll, stop first and
 # shortest. With fifty particles the fronts are ragged: a few grains bounce ahead.
+#
+# At paper scale (the full version; the same runs as docs/results/table2.md) the order is the
+# paper's: L = 1281, 1147 and 804 m for A, B and C (paper 1196, 1123, 842). The total frictional
+# work is about the same for the three shapes (8.7, 7.4 and 8.7 GJ per metre of thickness): with
+# CR = 1 friction is the only sink, so it takes nearly all of the potential energy the mass loses.
+# What shape changes is *when*: the three rates grow alike, peak as the mass reaches the flat
+# (about 15 s in ours, 10–12 s in the paper), and then fall off fastest for C, whose pairs pack
+# and stop, while the discs roll on and dissipate slowly for another 20 s: the paper's Figure 5.
+# The window's velocity profile shows the paper's Figure 4: the pairs flow as a dense layer about
+# 3 m thick at a near-constant 47 m/s, the discs as a dilute, 30 m thick cloud.
 
 # %%
 if QUICK:
@@ -100,6 +115,12 @@ if QUICK:
     axes[2].set_title("Deposits at rest (B raised 4 m, C 8 m)")
     figure.savefig(OUT / "03_particle_shape.png", dpi=110)
     print(f"figure: {OUT / '03_particle_shape.png'}")
+else:
+    from pydem_edu.plot.section3 import compare_runs_figure
+
+    figure = compare_runs_figure(runs, title="Particle shape, paper scale: models 1-3 (Figures 4 and 5)")
+    figure.savefig(OUT / "03_particle_shape.png", dpi=110)
+    print(f"figure: {OUT / '03_particle_shape.png'}; each model's own figures in {RUNS}/model1-3")
 
 # %% [markdown]
 # **Try it**: `small_avalanche(particle_type="A", particle_friction_deg=35)`: does more friction

@@ -17,7 +17,9 @@
 # shortest, L = 538 m against 842 m for model 3).
 #
 # Quick version: the same four combinations in `small_avalanche` (C-type pairs).
-# `PYDEM_EDU_FULL=1` runs the paper's models 3, 13, 14 and 15.
+# `PYDEM_EDU_FULL=1` runs the paper's models 3, 13, 14 and 15 (`pydem-edu table2`, two at a time,
+# about 4–7 minutes each on one core) and compares them; finished runs in `PYDEM_EDU_RUNS` are
+# reused (tutorial 3 explains).
 
 # %%
 import os
@@ -48,10 +50,19 @@ if QUICK:
               f"{series['time'][-1]:4.1f} s; dissipated by friction {ledger.dissipated_friction / 1e6:5.2f} MJ, "
               f"in normal impacts {ledger.dissipated_normal / 1e6:5.2f} MJ")
 else:
+    from pydem_edu.io.runs import load_avalanche_run
     from pydem_edu.runs.table2 import run_table2
 
-    run_table2(OUT / "05_table2", models=["model3", "model13", "model14", "model15"])
-    print(f"Table 2 rows in {OUT / '05_table2'}")
+    # shared with tutorials 3 and 4: a model one of them finished is reused (see tutorial 3)
+    RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
+    run_table2(OUT / "05_table2", models=["model3", "model13", "model14", "model15"], runs_dir=RUNS, reuse=True)
+    runs = {name: load_avalanche_run(RUNS / name.split(":")[0].replace(" ", "")) for name in CASES}
+    for name, run in runs.items():
+        ours, paper, ledger = run.metrics["ours"], run.metrics["paper"], run.series
+        print(f"{name:32s} L = {ours['L']:4.0f} m (paper {paper['L']:4.0f}), G = {ours['G']:4.1f} deg "
+              f"(paper {paper['G']:4.1f}), V_m = {ours['V_m']:4.1f} m/s (paper {paper['V_m']:4.1f}); dissipated by "
+              f"friction {ledger['dissipated_friction_J'][-1] / 1e9:4.2f} GJ/m, in normal impacts "
+              f"{ledger['dissipated_normal_J'][-1] / 1e9:4.2f} GJ/m")
 
 # %% [markdown]
 # Where the energy goes tells the story: with CR = 1 only friction dissipates; lowering CRs makes
@@ -60,6 +71,17 @@ else:
 # In our runs models 14 and 15 nearly coincide: once the bed takes the energy, the grains' own
 # rebound has little left to act on. The paper's model 15 runs much shorter than its model 14; our
 # paper-scale runs (docs/results/table2.md) do not reproduce that either (docs/section3.md).
+#
+# The full version's figure shows why. At paper scale our four deposits lie on top of each other
+# (G = 33.2° in all four; the paper's G rises from 31.9° to 42.6°), and so do the four curves of
+# frictional work: the C-type mass slides down as one dense layer, 3 m thick, at 46–48 m/s, in
+# lasting contact with the bed and between its pairs. A lasting contact is not an impact: the
+# hysteretic law (eqs 8–9) takes energy only when an overlap is loaded and unloaded, so with
+# CRs = 0.2 the impacts with the bed dissipate only 0.07 GJ per metre of thickness, against
+# 8.7 GJ/m by friction. What the low coefficients do remove is the spray of grains that bounce ahead
+# of the mass at CR = 1: that is why the front, and L, fall from 804 m to 676–704 m while the bulk
+# does not move. The paper's PFC2D flow at CRs = 0.2 was slower (V_m = 38.8 m/s against 46.6 in
+# ours) and thicker; docs/section3.md lists what may cause the difference.
 
 # %%
 if QUICK:
@@ -78,6 +100,12 @@ if QUICK:
     right.set_title("Deposits at rest (raised 3 m each, in the legend's order)")
     figure.savefig(OUT / "05_restitution.png", dpi=110)
     print(f"figure: {OUT / '05_restitution.png'}")
+else:
+    from pydem_edu.plot.section3 import compare_runs_figure
+
+    figure = compare_runs_figure(runs, title="Restitution, paper scale: models 3, 13, 14, 15 (Figure 8)")
+    figure.savefig(OUT / "05_restitution.png", dpi=110)
+    print(f"figure: {OUT / '05_restitution.png'}; each model's own figures (snapshots as in Figure 8) in {RUNS}")
 
 # %% [markdown]
 # **Try it**: CRs = 0.5 and 0.8: how fast does the runout fall between models 3 and 14? And with

@@ -95,6 +95,21 @@ class DepositMetrics:
         return asdict(self)
 
 
+def solid_thickness_profile(centres: np.ndarray, radii: np.ndarray, bin_width: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
+    """The deposit's solid thickness along x: in each ``bin_width`` [m] wide column, the discs' area
+    (sum of pi r^2, m^2 per m of thickness) divided by the width [m].
+
+    A thickness of solid, not of the heap (divide by the packing fraction, about 0.8, for that);
+    unlike the highest disc, it is not thrown by the few particles still bouncing.  Returns (x of the
+    column centres [m], thickness [m]); columns without a disc are left out.
+    """
+    column = np.floor(centres[:, 0] / bin_width).astype(int)
+    columns, inverse = np.unique(column, return_inverse=True)
+    area = np.zeros(len(columns))
+    np.add.at(area, inverse, np.pi * radii**2)
+    return (columns + 0.5) * bin_width, area / bin_width
+
+
 def deposit_metrics(
     centres: np.ndarray,
     radii: np.ndarray,

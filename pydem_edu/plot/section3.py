@@ -1,6 +1,7 @@
 """Figures of the paper's section 3: snapshots with the 20 m window enlarged (Figures 4, 6, 8), the
 frictional work rate and the ledger in time (Figure 5), and deposit/flow parameters against the
-friction angle (Figure 7).
+friction angle (Figure 7), and several finished runs side by side (``compare_runs_figure``: the
+full versions of tutorials 3-5).
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Patch
 
+from pydem_edu.io.runs import AvalancheRun
+from pydem_edu.measure.deposit import solid_thickness_profile
 from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.plot.snapshots import draw_discs, draw_walls
 from pydem_edu.walls import Wall
@@ -134,6 +137,56 @@ def friction_sweep_figure(rows: Sequence[Mapping], title: str = "") -> plt.Figur
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=9)
+    if title:
+        figure.suptitle(title)
+    return figure
+
+
+def compare_runs_figure(runs: Mapping[str, AvalancheRun], title: str = "") -> plt.Figure:
+    """Several finished section 3 runs side by side (the full versions of tutorials 3, 4 and 5).
+
+    (a) the deposits' solid thickness along x (``solid_thickness_profile``), with L ours / paper;
+    (b) the front X_front against time; (c) the frictional work rate (Figure 5); (d) the velocity
+    profile in the 20 m window at t_s (the insets of Figures 4, 6 and 8).  ``runs``: label -> run.
+    """
+    figure = plt.figure(figsize=(14, 8.5), layout="constrained")
+    grid = figure.add_gridspec(2, 3)
+    ax_deposit = figure.add_subplot(grid[0, :])
+    ax_front, ax_friction, ax_profile = (figure.add_subplot(grid[1, k]) for k in range(3))
+    left, right = np.inf, -np.inf
+    for k, (label, run) in enumerate(runs.items()):
+        colour = f"C{k}"
+        ours, paper = run.metrics["ours"], run.metrics.get("paper") or {}
+        length = f"L = {ours['L']:.0f} m" + (f" (paper {paper['L']:.0f})" if "L" in paper else "")
+        x, thickness = solid_thickness_profile(run.final["centres"], run.final["radii"])
+        ax_deposit.step(x, thickness, where="mid", color=colour, lw=1.5, label=f"{label}: {length}")
+        ax_deposit.axvline(ours["X_front"], color=colour, lw=0.8, ls=":")
+        ax_deposit.axvline(ours["X_rear"], color=colour, lw=0.8, ls="--")
+        left, right = min(left, ours["X_rear"] - 60.0), max(right, ours["X_front"] + 100.0)
+        series = run.series
+        ax_front.plot(series["time_s"], series["X_front_m"], color=colour, label=label)
+        ax_friction.plot(series["time_s"], series["friction_power_W"] / 1e6, color=colour, label=label)
+        filled = run.profile["particles"] > 0
+        ax_profile.plot(run.profile["mean_downslope_velocity_mps"][filled], run.profile["height_above_bed_m"][filled],
+                        "o-", color=colour, ms=3, label=label)
+    ax_deposit.set_xlim(left, right)
+    ax_deposit.set_ylim(bottom=0.0)
+    ax_deposit.set_xlabel("x [m] (0: the foot of the slope's arc; dashed: X_rear, dotted: X_front)")
+    ax_deposit.set_ylabel("solid thickness [m]")
+    ax_deposit.set_title("deposits at rest: disc area per metre of x, in 10 m columns", fontsize=10)
+    ax_deposit.legend(fontsize=9, loc="upper right")
+    ax_front.set_ylabel("X_front [m]")
+    ax_front.set_title("front against time", fontsize=10)
+    ax_friction.set_ylabel("frictional work rate [MW per m]")
+    ax_friction.set_title("work done by friction (Figure 5)", fontsize=10)
+    for ax in (ax_front, ax_friction):
+        ax.set_xlabel("time after release [s]")
+    ax_profile.set_xlabel("mean down-slope velocity [m/s]")
+    ax_profile.set_ylabel("height above the bed [m]")
+    ax_profile.set_title("velocity profile in the 20 m window at t_s", fontsize=10)
+    for ax in (ax_deposit, ax_front, ax_friction, ax_profile):
+        ax.grid(alpha=0.3)
+    ax_profile.legend(fontsize=8)
     if title:
         figure.suptitle(title)
     return figure
