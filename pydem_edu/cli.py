@@ -144,7 +144,8 @@ def _table2(args: argparse.Namespace) -> int:
 
 def _repose(args: argparse.Namespace) -> int:
     from pydem_edu.io import prepare_output_directory, write_json
-    from pydem_edu.plot.section4 import repose_figure
+    from pydem_edu.plot.section4 import calibration_figure, repose_figure
+    from pydem_edu.plot.snapshots import save_figure
     from pydem_edu.runs.repose import calibrate_friction, repose_study, stderr_log
     from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
 
@@ -157,11 +158,13 @@ def _repose(args: argparse.Namespace) -> int:
         print(f"{args.material}: phi_m = {result['phi_m']:.2f} deg gives {result['angle_deg']:.2f} deg "
               f"(target {args.calibrate:g}; paper: phi_m = {paper['phi_m']:g} -> {paper['angle_deg']:g} deg)")
         write_json(out / "calibration.json", result)
+        save_figure(calibration_figure(result, paper, title=f"{args.material}: phi_m for a {args.calibrate:g} deg heap"),
+                    out / "calibration.png")
         return 0
     study = repose_study(scenario, seeds=seeds, log=stderr_log)
     first = study["runs"][0]
-    repose_figure(first["centres"], first["radii"], first["walls"], first["fit"],
-                  title=f"{args.material}, phi_m = {scenario.friction_deg:g} deg").savefig(out / "repose.png", dpi=110)
+    save_figure(repose_figure(first["centres"], first["radii"], first["walls"], first["fit"],
+                              title=f"{args.material}, phi_m = {scenario.friction_deg:g} deg"), out / "repose.png")
     for run in study["runs"]:
         for key in ("centres", "radii", "walls"):
             run.pop(key)

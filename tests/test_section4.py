@@ -203,5 +203,27 @@ def test_calibration_bisects_phi_m_towards_the_target(monkeypatch):
     result = repose.calibrate_friction(ReposeScenario(material="glass"), target_deg=31.2, tolerance_deg=0.1)
     assert result["phi_m"] == pytest.approx(26.5, abs=0.13) and abs(result["angle_deg"] - 31.2) <= 0.1
     assert calls[:2] == [25.0, 35.0] and len(result["history"]) == len(calls)  # mid-range of [5, 45], then up
+    import matplotlib.pyplot as plt
+
+    from pydem_edu.plot.section4 import calibration_figure
+
+    figure = calibration_figure(result, {"phi_m": 26.0, "angle_deg": 28.0})
+    (points,) = [c for c in figure.axes[0].containers]  # the error bars: one point per evaluation
+    np.testing.assert_allclose(points.lines[0].get_xdata(), calls)
+    assert f"{result['phi_m']:.2f}" in " ".join(t.get_text() for t in figure.axes[0].get_legend().get_texts())
+    plt.close(figure)
     with pytest.raises(ValueError, match="low"):
         repose.calibrate_friction(ReposeScenario(), 30.0, low=50.0, high=40.0)
+
+
+def test_the_calibration_command_writes_its_result_and_figure(monkeypatch, tmp_path, capsys):
+    import pydem_edu.runs.repose as repose
+
+    monkeypatch.setattr(repose, "repose_study",
+                        lambda scenario, seeds, log=None: {"mean_deg": 5.0 + scenario.friction_deg, "std_deg": 0.3})
+    out = tmp_path / "calibration"
+    assert main(["repose", "--material", "vestolen", "--calibrate", "33.5", "--out", str(out)]) == 0
+    result = json.loads((out / "calibration.json").read_text())
+    assert abs(result["angle_deg"] - 33.5) <= 0.5 and result["phi_m"] == pytest.approx(28.5, abs=0.5)
+    assert (out / "calibration.png").stat().st_size > 0
+    assert "phi_m = 28" in capsys.readouterr().out

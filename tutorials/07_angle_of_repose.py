@@ -25,7 +25,7 @@
 import os
 from pathlib import Path
 
-from pydem_edu.plot.section4 import repose_figure
+from pydem_edu.plot.section4 import calibration_figure, repose_figure
 from pydem_edu.runs.repose import calibrate_friction, repose_study
 from pydem_edu.scenarios.repose import PAPER_REPOSE, ReposeScenario
 from pydem_edu.scenarios.repose import QUICK as QUICK_HEAP
@@ -70,3 +70,6 @@ if not QUICK:
     print(f"vestolen: phi_m = {result['phi_m']:.2f} deg gives {result['angle_deg']:.2f} deg")
     for step in result["history"]:
         print(f"  phi_m = {step['phi_m']:6.2f} deg -> {step['mean_deg']:.2f} +- {step['std_deg']:.2f} deg")
+    figure = calibration_figure(result, PAPER_REPOSE["vestolen"], title="vestolen: phi_m for the paper's 33.5 deg heap")
+    figure.savefig(OUT / "07_calibration.png", dpi=110)
+    print(f"figure: {OUT / '07_calibration.png'}")

@@ -1,5 +1,6 @@
 """Figures of the paper's section 4: the mass on the chute at successive travel times (Figures 9, 11,
-12), the leading and trailing edges against time (Figure 10), and a repose-angle pile with its fit.
+12), the leading and trailing edges against time (Figure 10), a repose-angle pile with its fit, and
+the calibration of phi_m (the repose angle against phi_m as the bisection went).
 """
 
 from __future__ import annotations
@@ -129,4 +130,34 @@ def edges_comparison(results: Mapping[str, Mapping]) -> plt.Figure:
     ax.set_ylabel("x [m] (0: foot of the curved part)")
     ax.set_title("Leading and trailing edges (gap rules of section 3) -- Figure 10")
     ax.legend(fontsize=8, ncol=2)
+    return figure
+
+
+def calibration_figure(result: Mapping, paper: Mapping | None = None, title: str = "") -> plt.Figure:
+    """The bisection of ``calibrate_friction``: each evaluated phi_m [deg] and its mean repose angle [deg].
+
+    Error bars: the spread over the packings; the dashed line is the target angle; the step number
+    is written beside each point; ``paper`` (``{"phi_m", "angle_deg"}``) adds the paper's choice.
+    """
+    history = result["history"]
+    phi = np.array([h["phi_m"] for h in history])
+    angle = np.array([h["mean_deg"] for h in history])
+    spread = np.array([h["std_deg"] for h in history])
+    figure, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    order = np.argsort(phi)
+    ax.plot(phi[order], angle[order], color="0.7", lw=1, zorder=1)
+    ax.errorbar(phi, angle, yerr=spread, fmt="o", color="tab:blue", capsize=3, label="pydem-edu heaps (mean, spread)")
+    for step, (x, y) in enumerate(zip(phi, angle, strict=True), start=1):
+        ax.annotate(str(step), (x, y), textcoords="offset points", xytext=(5, 4), fontsize=8)
+    ax.axhline(result["target_deg"], color="tab:red", ls="--", lw=1, label=f"target {result['target_deg']:g} deg")
+    ax.plot([result["phi_m"]], [result["angle_deg"]], "*", color="tab:red", ms=14,
+            label=f"best: phi_m = {result['phi_m']:.2f} deg -> {result['angle_deg']:.2f} deg")
+    if paper:
+        ax.plot([paper["phi_m"]], [paper["angle_deg"]], "s", color="0.3", ms=8,
+                label=f"paper (PFC2D): phi_m = {paper['phi_m']:g} deg -> {paper['angle_deg']:g} deg")
+    ax.set_xlabel("interparticle friction phi_m [deg]")
+    ax.set_ylabel("angle of repose [deg]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or "calibration of phi_m by bisection (numbers: the order of the runs)", fontsize=10)
     return figure
