@@ -155,12 +155,13 @@ def _repose(args: argparse.Namespace) -> int:
     paper = PAPER_REPOSE[args.material]
     if args.calibrate is not None:
         result = calibrate_friction(scenario, args.calibrate, seeds=seeds, log=stderr_log)
-        print(f"{args.material}: phi_m = {result['phi_m']:.2f} deg gives {result['angle_deg']:.2f} deg "
-              f"(target {args.calibrate:g}; paper: phi_m = {paper['phi_m']:g} -> {paper['angle_deg']:g} deg)")
+        print(f"{args.material}: {result['message']}. Best: phi_m = {result['phi_m']:.2f} deg gives "
+              f"{result['angle_deg']:.2f} deg (target {args.calibrate:g}; paper: phi_m = {paper['phi_m']:g} -> "
+              f"{paper['angle_deg']:g} deg)")
         write_json(out / "calibration.json", result)
         save_figure(calibration_figure(result, paper, title=f"{args.material}: phi_m for a {args.calibrate:g} deg heap"),
                     out / "calibration.png")
-        return 0
+        return 0 if result["converged"] else 1
     study = repose_study(scenario, seeds=seeds, log=stderr_log)
     first = study["runs"][0]
     save_figure(repose_figure(first["centres"], first["radii"], first["walls"], first["fit"],
@@ -243,7 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     repose.add_argument("--phi-m", type=float, default=None, help="interparticle friction [deg] (default: Table 5)")
     repose.add_argument("--seeds", type=int, default=3, help="random packings (default 3)")
     repose.add_argument("--calibrate", type=float, default=None, metavar="ANGLE",
-                        help="find phi_m giving this repose angle [deg] by bisection")
+                        help="find phi_m in [5, 45] deg giving this repose angle [deg] by bisection; exit status 1 "
+                             "if no phi_m gets within 0.5 deg (calibration.json and .png say why)")
     repose.add_argument("--quick", action="store_true", help="a smaller heap")
     repose.add_argument("--out", default="repose", help="output directory (default: ./repose)")
     repose.add_argument("--overwrite", action="store_true")

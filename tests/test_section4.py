@@ -202,7 +202,8 @@ def test_calibration_bisects_phi_m_towards_the_target(monkeypatch):
     monkeypatch.setattr(repose, "repose_study", fake_study)
     result = repose.calibrate_friction(ReposeScenario(material="glass"), target_deg=31.2, tolerance_deg=0.1)
     assert result["phi_m"] == pytest.approx(26.5, abs=0.13) and abs(result["angle_deg"] - 31.2) <= 0.1
-    assert calls[:2] == [25.0, 35.0] and len(result["history"]) == len(calls)  # mid-range of [5, 45], then up
+    assert calls[:4] == [5.0, 45.0, 25.0, 35.0] and len(result["history"]) == len(calls)  # the bracket, then bisection
+    assert result["converged"] and result["reachable"]
     import matplotlib.pyplot as plt
 
     from pydem_edu.plot.section4 import calibration_figure
@@ -214,6 +215,27 @@ def test_calibration_bisects_phi_m_towards_the_target(monkeypatch):
     plt.close(figure)
     with pytest.raises(ValueError, match="low"):
         repose.calibrate_friction(ReposeScenario(), 30.0, low=50.0, high=40.0)
+    with pytest.raises(ValueError, match="target_deg = 95"):
+        repose.calibrate_friction(ReposeScenario(), 95.0)
+
+
+def test_a_target_outside_the_bracket_is_reported_not_bisected_towards(monkeypatch):
+    """Heaps whose angle levels off below the target (as ours do for vestolen): stop after the bracket."""
+    import pydem_edu.runs.repose as repose
+
+    calls = []
+
+    def saturating(scenario, seeds, log=None):
+        calls.append(scenario.friction_deg)
+        return {"mean_deg": min(10.0 + scenario.friction_deg, 28.0), "std_deg": 0.2}
+
+    monkeypatch.setattr(repose, "repose_study", saturating)
+    result = repose.calibrate_friction(ReposeScenario(material="vestolen"), target_deg=33.5)
+    assert calls == [5.0, 45.0] and not result["reachable"] and not result["converged"]
+    assert result["phi_m"] == 45.0 and "both below the target 33.5" in result["message"]
+    calls.clear()
+    result = repose.calibrate_friction(ReposeScenario(material="vestolen"), target_deg=12.0)
+    assert calls == [5.0, 45.0] and not result["reachable"] and "both above" in result["message"]
 
 
 def test_the_calibration_command_writes_its_result_and_figure(monkeypatch, tmp_path, capsys):
@@ -221,6 +243,9 @@ def test_the_calibration_command_writes_its_result_and_figure(monkeypatch, tmp_p
 
     monkeypatch.setattr(repose, "repose_study",
                         lambda scenario, seeds, log=None: {"mean_deg": 5.0 + scenario.friction_deg, "std_deg": 0.3})
+    assert main(["repose", "--material", "vestolen", "--calibrate", "60", "--out", str(tmp_path / "no")]) == 1
+    assert "not reachable" in capsys.readouterr().out
+    assert not json.loads((tmp_path / "no" / "calibration.json").read_text())["reachable"]
     out = tmp_path / "calibration"
     assert main(["repose", "--material", "vestolen", "--calibrate", "33.5", "--out", str(out)]) == 0
     result = json.loads((out / "calibration.json").read_text())

@@ -18,12 +18,15 @@
 # at rest, the surface of each column is its highest particle, and a straight line is fitted to
 # each flank between 15 % and 85 % of the heap's height (`pydem_edu.measure.repose`).
 #
-# Quick version: 200 particles, one packing per material. `PYDEM_EDU_FULL=1`: 400 particles, three
-# packings, and the bisection on φm for the paper's vestolen angle.
+# Quick version: 200 particles, one packing per material, and four values of φm. `PYDEM_EDU_FULL=1`:
+# 400 particles, three packings, eight values of φm, and the calibration for the paper's vestolen
+# angle (about 16 minutes in all).
 
 # %%
 import os
 from pathlib import Path
+
+import matplotlib.pyplot as plt
 
 from pydem_edu.plot.section4 import calibration_figure, repose_figure
 from pydem_edu.runs.repose import calibrate_friction, repose_study
@@ -59,15 +62,60 @@ for material, study in studies.items():
     print(f"figure: {OUT / f'07_repose_{material}.png'}")
 
 # %% [markdown]
+# ## Does φm set the angle?
+#
+# The calibration of §4.2 rests on one assumption: the steeper the grains' friction, the steeper
+# the heap, so that one φm gives the measured angle. Before calibrating, look: the same vestolen
+# heap for φm from 10° to 45° (quick: 200 particles, one packing; full: 400 particles, two packings
+# per angle, about ten minutes).
+
+# %%
+scan_angles = (10.0, 20.0, 28.5, 45.0) if QUICK else (5.0, 10.0, 15.0, 20.0, 25.0, 28.5, 35.0, 45.0)
+scan_seeds = (0,) if QUICK else (0, 1)
+# the paper's phi_m = 28.5 deg is the heap measured above: it is not run again
+scan = [studies["vestolen"] if phi == studies["vestolen"]["phi_m"] else
+        repose_study(ReposeScenario(material="vestolen", phi_m=phi, **(QUICK_HEAP if QUICK else {})), seeds=scan_seeds)
+        for phi in scan_angles]
+for study in scan:
+    print(f"vestolen phi_m = {study['phi_m']:4.1f} deg: repose angle {study['mean_deg']:5.2f} +- {study['std_deg']:.2f} deg")
+
+figure, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+ax.errorbar([s["phi_m"] for s in scan], [s["mean_deg"] for s in scan], yerr=[s["std_deg"] for s in scan], fmt="o-",
+            capsize=3, label="pydem-edu heaps (mean and spread over the packings)")
+ax.plot(scan_angles, scan_angles, color="0.6", lw=1, label="repose angle = phi_m")
+ax.plot([PAPER_REPOSE["vestolen"]["phi_m"]], [PAPER_REPOSE["vestolen"]["angle_deg"]], "s", color="0.3", ms=8,
+        label="paper (PFC2D): 28.5 deg -> 33.5 deg")
+ax.set_xlabel("interparticle friction phi_m [deg]")
+ax.set_ylabel("angle of repose [deg]")
+ax.set_title("vestolen clumps: the heap against phi_m")
+ax.grid(alpha=0.3)
+ax.legend(fontsize=8)
+figure.savefig(OUT / "07_repose_against_friction.png", dpi=110)
+print(f"figure: {OUT / '07_repose_against_friction.png'}")
+
+# %% [markdown]
+# The angle rises with φm only while the grains slide: in our runs it climbs to about 25° by
+# φm ≈ 20–25° and then levels off. Measured at full size (400 particles, two packings):
+# 28.3° at φm = 25° and at 35°, 27.5° at 40°, 30.3° at 42.5°, 27.2° at 44.4°. Once the contacts
+# hardly slide, a heap of rigid, nearly round grains fails by rolling, which friction does not
+# resist, so its angle is set by the grains' shape and by how the heap is built, not by φm. The
+# paper's 33.5° lies above our plateau: no φm gives it with our procedure. What PFC2D did
+# differently is not in the paper (the pile's construction and any damping in it are not
+# described); a rolling resistance, or grains less round, would raise the plateau.
+
+# %% [markdown]
 # ## Calibration
 #
-# `calibrate_friction` bisects φm until the mean angle is within 0.5° of the target. It runs a
-# dozen heaps or more, so it is left to the full version.
+# `calibrate_friction` bisects φm until the mean angle is within 0.5° of the target. It first runs
+# the two ends of its range (5° and 45°) and stops there if the target is not between them: a
+# bisection on a curve that levels off below the target would only walk to the end of the range
+# and return a meaningless "best". Full version only (each evaluation is two heaps).
 
 # %%
 if not QUICK:
     result = calibrate_friction(ReposeScenario(material="vestolen"), PAPER_REPOSE["vestolen"]["angle_deg"])
-    print(f"vestolen: phi_m = {result['phi_m']:.2f} deg gives {result['angle_deg']:.2f} deg")
+    print(f"vestolen: {result['message']}")
+    print(f"best: phi_m = {result['phi_m']:.2f} deg gives {result['angle_deg']:.2f} deg")
     for step in result["history"]:
         print(f"  phi_m = {step['phi_m']:6.2f} deg -> {step['mean_deg']:.2f} +- {step['std_deg']:.2f} deg")
     figure = calibration_figure(result, PAPER_REPOSE["vestolen"], title="vestolen: phi_m for the paper's 33.5 deg heap")

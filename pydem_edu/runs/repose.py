@@ -2,8 +2,9 @@
 
 ``run_repose(scenario)`` builds, settles, releases and measures one pile (procedure in
 :mod:`pydem_edu.scenarios.repose`); ``repose_study(scenario, seeds)`` repeats it over seeds and
-reports the mean and spread; ``calibrate_friction(scenario, target_deg)`` finds the phi_m whose
-mean repose angle is ``target_deg`` by bisection (the angle rises with phi_m).
+reports the mean and spread; ``calibrate_friction(scenario, target_deg)`` looks for the phi_m whose
+mean repose angle is ``target_deg`` by bisection, and says so when the target lies outside the
+angles the range of phi_m can give.
 """
 
 from __future__ import annotations
@@ -92,27 +93,52 @@ def calibrate_friction(scenario: ReposeScenario, target_deg: float, low: float =
                        log: Callable[[str], None] | None = None) -> dict:
     """phi_m [deg] in [low, high] whose mean repose angle (over ``seeds``) is within ``tolerance_deg`` of the target.
 
-    Bisection on phi_m: the repose angle rises with interparticle friction.  Stops at the
-    tolerance or after ``max_iterations``; returns the best phi_m found and every evaluation.
+    Bisection on phi_m, which assumes that the repose angle rises with interparticle friction.  The
+    bracket is checked first: the heaps at ``low`` and ``high`` must stand on either side of the
+    target, otherwise no phi_m in the range can give it and the search stops there
+    (``reachable: False``), instead of bisecting towards one end.  Then at most ``max_iterations``
+    midpoints, until one is within the tolerance.
+
+    Returns ``target_deg``; ``phi_m`` and ``angle_deg``, the best evaluation; ``converged`` (within
+    the tolerance); ``reachable``; ``message``, one sentence saying which; and ``history``, every
+    evaluation in order (``phi_m``, ``mean_deg``, ``std_deg``).
     """
     if not 0.0 <= low < high < 90.0:
         raise ValueError(f"low = {low!r} and high = {high!r} deg must satisfy 0 <= low < high < 90")
-    history = []
-    best = None
+    if not 0.0 < target_deg < 90.0:
+        raise ValueError(f"target_deg = {target_deg!r} must lie in (0, 90) deg")
+    history: list[dict] = []
+
+    def evaluate(phi_m: float) -> float:
+        study = repose_study(scenario.replace(phi_m=phi_m), seeds=seeds, log=log)
+        history.append({"phi_m": phi_m, "mean_deg": study["mean_deg"], "std_deg": study["std_deg"]})
+        return study["mean_deg"] - target_deg
+
+    def result(reachable: bool, message: str) -> dict:
+        best = min(history, key=lambda h: abs(h["mean_deg"] - target_deg))
+        return {"target_deg": target_deg, "phi_m": best["phi_m"], "angle_deg": best["mean_deg"],
+                "converged": abs(best["mean_deg"] - target_deg) <= tolerance_deg, "reachable": reachable,
+                "message": message, "history": history}
+
+    error_low, error_high = evaluate(low), evaluate(high)
+    for phi_m, error in ((low, error_low), (high, error_high)):
+        if abs(error) <= tolerance_deg:
+            return result(True, f"phi_m = {phi_m:g} deg gives {target_deg + error:.2f} deg, within {tolerance_deg:g} deg")
+    if error_low > 0.0 or error_high < 0.0:
+        side = "below" if error_high < 0.0 else "above"
+        return result(False, f"not reachable in [{low:g}, {high:g}] deg: the heaps stand at {target_deg + error_low:.2f} "
+                             f"and {target_deg + error_high:.2f} deg, both {side} the target {target_deg:g} deg")
     for _ in range(max_iterations):
         middle = 0.5 * (low + high)
-        study = repose_study(scenario.replace(phi_m=middle), seeds=seeds, log=log)
-        error = study["mean_deg"] - target_deg
-        history.append({"phi_m": middle, "mean_deg": study["mean_deg"], "std_deg": study["std_deg"]})
-        if best is None or abs(error) < abs(best["mean_deg"] - target_deg):
-            best = history[-1]
+        error = evaluate(middle)
         if abs(error) <= tolerance_deg:
-            break
+            return result(True, f"phi_m = {middle:.2f} deg gives {target_deg + error:.2f} deg, within {tolerance_deg:g} deg")
         if error > 0:
             high = middle
         else:
             low = middle
-    return {"target_deg": target_deg, "phi_m": best["phi_m"], "angle_deg": best["mean_deg"], "history": history}
+    return result(True, f"not within {tolerance_deg:g} deg after {max_iterations} bisection steps (the angle is noisy "
+                        f"or not monotonic in phi_m); the best is listed")
 
 
 def stderr_log(message: str) -> None:
