@@ -53,4 +53,19 @@ def elastic_frictionless() -> ContactModel:
     return ContactModel(LinearElastic(), Frictionless())
 
 
-__all__ = ["BED", "ROCK", "Bond", "Segment", "elastic_frictionless", "frictional_model", "mixed_bodies", "momenta"]
+__all__ = ["BED", "ROCK", "TINY_AVALANCHE", "Bond", "Segment", "elastic_frictionless", "frictional_model", "mixed_bodies",
+           "momenta"]
+
+
+#: a section 3 avalanche small and short enough for the default test run (model 2's parameters,
+#: particles 5 times the paper's size, 2 s after release: not at rest)
+TINY_AVALANCHE = """[scenario]
+preset = "model2"
+particle_scale = 5.0
+porosity = 0.3
+max_settle_time = 0.5
+max_duration = 2.0
+flow_time = 1.0
+sample_interval = 0.1
+frame_interval = 0.5
+"""

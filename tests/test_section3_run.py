@@ -10,28 +10,12 @@ import meshio
 import numpy as np
 import pytest
 
-from pydem_edu.cli import main
-
-TINY = """[scenario]
-preset = "model2"
-particle_scale = 5.0
-porosity = 0.3
-max_settle_time = 0.5
-max_duration = 2.0
-flow_time = 1.0
-sample_interval = 0.1
-frame_interval = 0.5
-"""
+from tests.helpers import TINY_AVALANCHE as TINY
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("tiny")
-    scenario = folder / "tiny.toml"
-    scenario.write_text(TINY)
-    out = folder / "out"
-    assert main(["run", str(scenario), "--out", str(out)]) == 0
-    return out
+def tiny_run(tiny_avalanche_run):
+    return tiny_avalanche_run
 
 
 def test_every_output_is_written(tiny_run) -> None:

@@ -25,3 +25,48 @@ def test_tutorial_runs_in_quick_mode_and_saves_its_figure(tmp_path, script):
     assert done.returncode == 0, done.stderr[-3000:]
     figures = list(tmp_path.glob(f"{script.stem[:2]}_*.png"))
     assert figures, f"{script.name} saved no figure named {script.stem[:2]}_*.png in {tmp_path}"
+
+
+FULL_FROM_RUNS = {"03_particle_shape": ["03_particle_shape.png"],
+                  "04_friction": ["04_friction.png", "04_friction_flows.png"],
+                  "05_restitution": ["05_restitution.png"]}
+
+
+@pytest.fixture(scope="module")
+def finished_table2_runs(tmp_path_factory, tiny_avalanche_run):
+    """A PYDEM_EDU_RUNS directory in which every Table 2 model counts as finished.
+
+    Each is a copy of the tiny avalanche's outputs with the model's own scenario written into its
+    metrics.json (what ``run_table2(reuse=True)`` checks), and the paper's V_m and zeta as ours
+    (the tiny run's window is empty).  The full tutorials then only read and draw: this tests their
+    plumbing, not the physics (docs/results/table2.md has the real runs).
+    """
+    import json
+    import shutil
+    from dataclasses import asdict
+
+    from pydem_edu.scenarios.avalanche import AvalancheScenario
+    from pydem_edu.scenarios.banton2009 import TABLE2
+
+    runs = tmp_path_factory.mktemp("paper_runs")
+    for name in TABLE2:
+        shutil.copytree(tiny_avalanche_run, runs / name)
+        metrics = json.loads((runs / name / "metrics.json").read_text())
+        metrics["scenario"] = json.loads(json.dumps(asdict(AvalancheScenario.from_preset(name))))
+        metrics["paper"] = dict(TABLE2[name].paper)
+        metrics["ours"].update(V_m=metrics["paper"]["V_m"], zeta=metrics["paper"]["zeta"])
+        (runs / name / "metrics.json").write_text(json.dumps(metrics))
+    return runs
+
+
+@pytest.mark.parametrize("stem", FULL_FROM_RUNS)
+def test_full_tutorial_reuses_finished_runs_and_draws_from_them(tmp_path, finished_table2_runs, stem):
+    env = {**os.environ, "PYDEM_EDU_TUTORIAL_OUT": str(tmp_path), "MPLBACKEND": "Agg", "PYDEM_EDU_FULL": "1",
+           "PYDEM_EDU_RUNS": str(finished_table2_runs)}
+    script = next(p for p in TUTORIALS if p.stem == stem)
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "reused from" in done.stdout and " done in " not in done.stdout  # nothing was run again
+    for figure in FULL_FROM_RUNS[stem]:
+        assert (tmp_path / figure).stat().st_size > 0, figure
