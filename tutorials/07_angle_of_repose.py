@@ -94,14 +94,16 @@ figure.savefig(OUT / "07_repose_against_friction.png", dpi=110)
 print(f"figure: {OUT / '07_repose_against_friction.png'}")
 
 # %% [markdown]
-# The angle rises with φm only while the grains slide: in our runs it climbs to about 25° by
-# φm ≈ 20–25° and then levels off. Measured at full size (400 particles, two packings):
-# 28.3° at φm = 25° and at 35°, 27.5° at 40°, 30.3° at 42.5°, 27.2° at 44.4°. Once the contacts
+# The angle rises with φm only while the grains slide. Measured at full size (400 particles, two
+# or three packings per angle, on 2026-12-14): 8.9° at φm = 5°, 15.6° at 10°, 21.5° at 15°, 24.7°
+# at 20°, 28.3° at 25°, and then 27.5°, 28.3° and 28.2° at 28.5°, 35° and 45°: a plateau at
+# about 28°. (Below it the heap stands steeper than φm: the clumps interlock.) Once the contacts
 # hardly slide, a heap of rigid, nearly round grains fails by rolling, which friction does not
 # resist, so its angle is set by the grains' shape and by how the heap is built, not by φm. The
 # paper's 33.5° lies above our plateau: no φm gives it with our procedure. What PFC2D did
 # differently is not in the paper (the pile's construction and any damping in it are not
-# described); a rolling resistance, or grains less round, would raise the plateau.
+# described); a rolling resistance, or grains less round, would raise the plateau. The quick
+# version's 200-particle heaps are noisier and level off lower, at about 23–26°.
 
 # %% [markdown]
 # ## Calibration

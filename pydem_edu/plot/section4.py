@@ -138,20 +138,24 @@ def calibration_figure(result: Mapping, paper: Mapping | None = None, title: str
 
     Error bars: the spread over the packings; the dashed line is the target angle; the step number
     is written beside each point; ``paper`` (``{"phi_m", "angle_deg"}``) adds the paper's choice.
+    A calibration that did not converge says so, with its ``message``, in a box on the left.
     """
     history = result["history"]
     phi = np.array([h["phi_m"] for h in history])
     angle = np.array([h["mean_deg"] for h in history])
     spread = np.array([h["std_deg"] for h in history])
     figure, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
-    order = np.argsort(phi)
-    ax.plot(phi[order], angle[order], color="0.7", lw=1, zorder=1)
     ax.errorbar(phi, angle, yerr=spread, fmt="o", color="tab:blue", capsize=3, label="pydem-edu heaps (mean, spread)")
     for step, (x, y) in enumerate(zip(phi, angle, strict=True), start=1):
         ax.annotate(str(step), (x, y), textcoords="offset points", xytext=(5, 4), fontsize=8)
     ax.axhline(result["target_deg"], color="tab:red", ls="--", lw=1, label=f"target {result['target_deg']:g} deg")
+    converged = result.get("converged", True)
     ax.plot([result["phi_m"]], [result["angle_deg"]], "*", color="tab:red", ms=14,
-            label=f"best: phi_m = {result['phi_m']:.2f} deg -> {result['angle_deg']:.2f} deg")
+            label=f"{'found' if converged else 'closest, not within tolerance'}: phi_m = {result['phi_m']:.2f} deg -> "
+                  f"{result['angle_deg']:.2f} deg")
+    if not converged and result.get("message"):
+        ax.text(0.03, 0.62, result["message"], transform=ax.transAxes, fontsize=8, va="top", wrap=True,
+                bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "tab:red"})
     if paper:
         ax.plot([paper["phi_m"]], [paper["angle_deg"]], "s", color="0.3", ms=8,
                 label=f"paper (PFC2D): phi_m = {paper['phi_m']:g} deg -> {paper['angle_deg']:g} deg")
