@@ -42,6 +42,7 @@ nav:
       - Table 2: results/table2.md
       - Table 2 (quick version): results/quick/table2.md
       - Section 4: results/section4.md
+      - The tutorials' full versions: results/tutorials.md
   - Tutorials:
       - 1 Contact laws: tutorials/01_contact_laws.py
       - 2 Bodies: tutorials/02_bodies.py

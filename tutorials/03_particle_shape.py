@@ -18,7 +18,7 @@
 #
 # The quick version (the default) runs the same three shapes in `small_avalanche`, the paper's
 # set-up shrunk about twenty-fold (a few seconds each); `PYDEM_EDU_FULL=1` runs the paper's
-# models 1–3 themselves (`pydem-edu table2`, about 4–7 minutes each on one core, two at a time) and
+# models 1–3 themselves (`pydem-edu table2`, 4–10 minutes each on one core, two at a time) and
 # draws the same comparison from them. Set `PYDEM_EDU_RUNS` to a directory that already holds
 # finished runs (for instance the runs behind docs/results/table2.md) and they are reused.
 

@@ -18,7 +18,7 @@
 #
 # Quick version (the default): the same friction sweep in `small_avalanche` (C-type pairs, about
 # half a minute per friction angle). `PYDEM_EDU_FULL=1` runs the paper's models 3–12 and 8b through
-# `pydem-edu table2` (about 40 minutes on two cores) and draws Figure 7 and the flows of Figure 6
+# `pydem-edu table2` (40 minutes on two cores, measured) and draws Figure 7 and the flows of Figure 6
 # from them; finished runs in `PYDEM_EDU_RUNS` are reused (tutorial 3 explains).
 
 # %%

@@ -18,7 +18,7 @@
 #
 # Quick version: the same four combinations in `small_avalanche` (C-type pairs).
 # `PYDEM_EDU_FULL=1` runs the paper's models 3, 13, 14 and 15 (`pydem-edu table2`, two at a time,
-# about 4–7 minutes each on one core) and compares them; finished runs in `PYDEM_EDU_RUNS` are
+# 4–10 minutes each on one core) and compares them; finished runs in `PYDEM_EDU_RUNS` are
 # reused (tutorial 3 explains).
 
 # %%
