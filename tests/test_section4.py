@@ -236,6 +236,10 @@ def test_a_target_outside_the_bracket_is_reported_not_bisected_towards(monkeypat
     calls.clear()
     result = repose.calibrate_friction(ReposeScenario(material="vestolen"), target_deg=12.0)
     assert calls == [5.0, 45.0] and not result["reachable"] and "both above" in result["message"]
+    monkeypatch.setattr(repose, "repose_study", lambda scenario, seeds, log=None: {"mean_deg": 50.0 - scenario.friction_deg,
+                                                                                  "std_deg": 0.1})
+    result = repose.calibrate_friction(ReposeScenario(material="vestolen"), target_deg=30.0)
+    assert not result["reachable"] and "falls" in result["message"] and len(result["history"]) == 2
 
 
 def test_the_calibration_command_writes_its_result_and_figure(monkeypatch, tmp_path, capsys):

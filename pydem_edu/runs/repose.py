@@ -124,10 +124,12 @@ def calibrate_friction(scenario: ReposeScenario, target_deg: float, low: float =
     for phi_m, error in ((low, error_low), (high, error_high)):
         if abs(error) <= tolerance_deg:
             return result(True, f"phi_m = {phi_m:g} deg gives {target_deg + error:.2f} deg, within {tolerance_deg:g} deg")
+    ends = f"the heaps stand at {target_deg + error_low:.2f} and {target_deg + error_high:.2f} deg"
+    if error_low > 0.0 and error_high < 0.0:
+        return result(False, f"the angle falls from phi_m = {low:g} to {high:g} deg ({ends}); the bisection needs it to rise")
     if error_low > 0.0 or error_high < 0.0:
         side = "below" if error_high < 0.0 else "above"
-        return result(False, f"not reachable in [{low:g}, {high:g}] deg: the heaps stand at {target_deg + error_low:.2f} "
-                             f"and {target_deg + error_high:.2f} deg, both {side} the target {target_deg:g} deg")
+        return result(False, f"not reachable in [{low:g}, {high:g}] deg: {ends}, both {side} the target {target_deg:g} deg")
     for _ in range(max_iterations):
         middle = 0.5 * (low + high)
         error = evaluate(middle)
