@@ -66,7 +66,7 @@ else:
     # The paper-scale runs go to PYDEM_EDU_RUNS (default tutorial_output/paper_runs); tutorials 3, 4
     # and 5 share it, so a model that one of them finished is not run again.
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
-    results = run_table2(OUT / "03_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "03_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True)
     runs = {f"type {kind} (model {k})": load_avalanche_run(RUNS / f"model{k}") for k, kind in ((1, "A"), (2, "B"), (3, "C"))}
     for name, run in runs.items():
         ours, paper = run.metrics["ours"], run.metrics["paper"]

@@ -37,6 +37,7 @@ OUT.mkdir(parents=True, exist_ok=True)
 
 CASES = {"model 3: CRd = 1, CRs = 1": (1.0, 1.0), "model 13: CRd = 0.2, CRs = 1": (0.2, 1.0),
          "model 14: CRd = 1, CRs = 0.2": (1.0, 0.2), "model 15: CRd = 0.2, CRs = 0.2": (0.2, 0.2)}
+MODELS = dict(zip(CASES, ("model3", "model13", "model14", "model15"), strict=True))  # the full version's runs
 
 # %%
 if QUICK:
@@ -55,8 +56,8 @@ else:
 
     # shared with tutorials 3 and 4: a model one of them finished is reused (see tutorial 3)
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
-    run_table2(OUT / "05_table2", models=["model3", "model13", "model14", "model15"], runs_dir=RUNS, reuse=True)
-    runs = {name: load_avalanche_run(RUNS / name.split(":")[0].replace(" ", "")) for name in CASES}
+    run_table2(OUT / "05_table2", models=list(MODELS.values()), runs_dir=RUNS, reuse=True)
+    runs = {label: load_avalanche_run(RUNS / model) for label, model in MODELS.items()}
     for name, run in runs.items():
         ours, paper, ledger = run.metrics["ours"], run.metrics["paper"], run.series
         print(f"{name:32s} L = {ours['L']:4.0f} m (paper {paper['L']:4.0f}), G = {ours['G']:4.1f} deg "

@@ -20,7 +20,7 @@
 #
 # Quick version: 200 particles, one packing per material, and four values of φm. `PYDEM_EDU_FULL=1`:
 # 400 particles, three packings, eight values of φm, and the calibration for the paper's vestolen
-# angle (about 16 minutes in all).
+# angle (13 minutes of CPU; 20 minutes of wall time on the shared 2-core VM).
 
 # %%
 import os
