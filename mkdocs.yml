@@ -34,6 +34,7 @@ not_in_nav: |
 nav:
   - Getting started: index.md
   - Concepts: concepts.md
+  - "Reading the paper: gaps and choices": paper-notes.md
   - "Section 3: the 45° avalanche": section3.md
   - "Section 4: repose and chutes": section4.md
   - Parameter sweeps: sweeps.md

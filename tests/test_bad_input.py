@@ -84,7 +84,7 @@ def test_dt_above_stability_limit_is_refused_with_the_limit():
 
 
 def test_printed_table1_stiffness_is_refused_by_the_preflight_check():
-    """NOTES section 1: k_n = 1.5e3 N/m would let a disc sink about 40 radii under its own weight."""
+    """docs/paper-notes.md, stiffness: k_n = 1.5e3 N/m would let a disc sink some 20 radii into the bed (40 into a disc)."""
     table1_particle = Material(density=3283.0, kn=1.5e3, ks=1.5e3, friction_deg=25.0)
     table1_bed = Material(kn=1.5e8, ks=1.5e3, friction_deg=25.0)
     with pytest.raises(PreflightError, match=r"stiffness too low .* radii into its support") as error:

@@ -1,4 +1,4 @@
-"""Table 2's presets and the Section 3 geometry (Figure 2, Table 1, NOTES section 2)."""
+"""Table 2's presets and the Section 3 geometry (Figure 2, Table 1; docs/paper-notes.md, section 3 geometry)."""
 
 import math
 
@@ -19,7 +19,8 @@ def test_sixteen_models_with_the_papers_parameters():
 
 
 def test_fahrboeschung_column_is_atan_h_over_l():
-    """Consistency of the typed table with the paper's definition tan F = H / L (NOTES section 2).
+    """Consistency of the typed table with the paper's definition tan F = H / L
+    (docs/paper-notes.md, section 3 geometry).
 
     The printed F is 0.04-0.2 deg above atan(364.6 / L) in every row (as if H were ~366 m, or F
     were rounded up); a typing error would show as a larger miss.

@@ -2,7 +2,7 @@
 
 Tolerances: at the automatic time step (about 30 steps per loading half-period) the hysteretic
 laws' turning point is resolved inside the step, leaving a second-order error (< 1 % measured);
-we allow the issue's 3 %.  The linear dashpot's force jumps at the first touch, an O(dt) error
+we allow 3 %.  The linear dashpot's force jumps at the first touch, an O(dt) error
 in the impulse, so its check uses dt_safety = 0.01 (about 300 steps per contact).
 """
 

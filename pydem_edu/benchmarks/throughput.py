@@ -1,9 +1,19 @@
-"""Throughput of the column collapse (../shared/bench/README.md), beside LAMMPS in the same run.
+"""Throughput of the column collapse, beside LAMMPS in the same run.
+
+The problem (:func:`pydem_edu.scenarios.column_collapse`): N = side^2 discs (side 30, 60, 120:
+N = 900, 3600, 14400) of radius 0.3 m +- 15 % and areal density 3283 kg/m^2 on a hexagonal
+lattice, collapsing under gravity onto a floor; linear contact stiffness 1.5e8 N/m (normal and
+tangential) with a normal dashpot for e = 0.5 and Coulomb friction tan 25 deg; dt =
+0.2 sqrt(m_min / K_n) = 4.229e-4 s; 20000 steps.
 
 Each measurement runs in a fresh child process pinned to one thread, so that its peak resident
 memory is its own; the figure of merit is particle-steps per second of the step loop (set-up
-excluded), the median over ``repeats`` runs.  With ``lammps=True`` the LAMMPS script of the shared
-folder runs the same problem between our repeats, and the ratio of medians is printed.
+excluded), the median over ``repeats`` runs.  With ``lammps=True`` a LAMMPS driver script
+(``lammps_script``: called as ``bash SCRIPT SIDE STEPS``, it prints a line with
+``particle_steps_per_s=``) runs the same problem between our repeats, and the ratio of medians is
+printed.  The script and its LAMMPS input are not part of the package; the developers' checkout
+keeps them in the shared bench folder beside the repository, which is the default
+(:data:`DEFAULT_LAMMPS_SCRIPT`, relative to the current directory: run from the repository root).
 
     pydem-edu bench                       # N = 900, 3600, 14400; 20000 steps; 3 repeats
     pydem-edu bench --sizes 60 --lammps   # N = 3600 only, with LAMMPS beside it
@@ -63,26 +73,33 @@ def _lammps(script: Path, side: int, steps: int) -> float | None:
     return None
 
 
-def default_lammps_script() -> Path:
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "shared" / "bench" / "lammps_throughput.sh"
-        if candidate.exists():
-            return candidate
-        candidate = parent.parent / "shared" / "bench" / "lammps_throughput.sh"
-        if candidate.exists():
-            return candidate
-    return Path("../shared/bench/lammps_throughput.sh")
+#: Where the developers' checkout keeps the LAMMPS driver: the shared bench folder beside the
+#: repository, relative to the repository root.  Not shipped with the package.
+DEFAULT_LAMMPS_SCRIPT = Path("..", "shared", "bench", "lammps_throughput.sh")
 
 
-def run(sizes: list[int], steps: int, repeats: int, lammps: bool, lammps_script: Path | None = None,
+def lammps_script_path(lammps_script: str | os.PathLike[str] | None = None) -> Path:
+    """The LAMMPS driver script to run: ``lammps_script``, or :data:`DEFAULT_LAMMPS_SCRIPT` if None.
+
+    Raises FileNotFoundError, with a one-line message naming the path, if there is no such file.
+    """
+    script = DEFAULT_LAMMPS_SCRIPT if lammps_script is None else Path(lammps_script)
+    if not script.is_file():
+        raise FileNotFoundError(f"LAMMPS script not found: {script} (give its path with lammps_script / --lammps-script)")
+    return script
+
+
+def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
+        lammps_script: str | os.PathLike[str] | None = None,
         track_energy: bool = False, kernels: tuple[str, ...] = ("auto",)) -> list[dict[str, float]]:
     """Measure every size and kernel; print one line per measurement and a summary; return the summary rows.
 
-    Repeats are interleaved (kernel 1, kernel 2, LAMMPS, then again), so every side sees the
-    same machine load.
+    ``lammps_script``: the LAMMPS driver run when ``lammps`` is True (default
+    :data:`DEFAULT_LAMMPS_SCRIPT`, the developers' checkout); a missing script is reported before
+    anything is measured.  Repeats are interleaved (kernel 1, kernel 2, LAMMPS, then again), so
+    every side sees the same machine load.
     """
-    script = lammps_script or default_lammps_script()
+    script = lammps_script_path(lammps_script) if lammps else None
     rows = []
     for side in sizes:
         ours: dict[str, list[float]] = {k: [] for k in kernels}
@@ -99,7 +116,7 @@ def run(sizes: list[int], steps: int, repeats: int, lammps: bool, lammps_script:
                       f"{result['particle_steps_per_s']:.4g} particle-steps/s, loop {result['loop_s']:.2f} s, "
                       f"peak RSS {result['peak_rss_mib']:.0f} MiB, {result['rebuilds']} rebuilds, "
                       f"{result['contacts']} contacts at the end", flush=True)
-            if lammps:
+            if script is not None:
                 value = _lammps(script, side, steps)
                 if value is not None:
                     theirs.append(value)

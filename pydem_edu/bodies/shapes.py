@@ -35,8 +35,8 @@ class ParticleShape:
     """A particle type: ``kind`` ("disc", "clump" or "cluster") and its discs ``(dx, dy, r)`` [m].
 
     ``area`` is the sum of the disc areas [m^2] (overlaps of a clump counted twice: the
-    convention behind the paper's particle counts, NOTES section 2); ``reach`` the largest
-    distance from the centroid to a disc's edge [m].
+    convention behind the paper's particle counts, docs/paper-notes.md, porosity and particle
+    counts); ``reach`` the largest distance from the centroid to a disc's edge [m].
     """
 
     kind: str

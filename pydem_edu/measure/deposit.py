@@ -1,6 +1,7 @@
 """Deposit measurements of the paper's section 3.1 (Table 2), as pure functions of positions.
 
-Definitions (paper section 3.1 and Table 2 footnote; NOTES section 3; choices marked *):
+Definitions (paper section 3.1 and Table 2 footnote; docs/paper-notes.md, measurements; choices
+marked *):
 
 * X_front: the particles sorted by x are walked forward from the median particle*; the first gap
   wider than 40 mean particle diameters ends the deposit, X_front is the last particle before it.

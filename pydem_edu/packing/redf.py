@@ -86,10 +86,10 @@ class Packing:
 
     scales (n,) size factor of each particle (1 = the shape as given); positions (n, 2) the
     centroid of each particle [m]; angles (n,) [rad]; porosity: 1 - sum of disc areas / polygon
-    area (NOTES section 2); porosity_union: the same with each clump's overlap counted once;
-    pressure: boundary pressure at the end [Pa]; wall_pressures: per polygon edge [Pa];
-    friction_deg: the friction angle REDF ended at; stages: one dict per stage (scale factor,
-    friction, pressure, kinetic energy); steps: time steps used; wall_time [s].
+    area (docs/paper-notes.md, porosity and particle counts); porosity_union: the same with each
+    clump's overlap counted once; pressure: boundary pressure at the end [Pa]; wall_pressures: per
+    polygon edge [Pa]; friction_deg: the friction angle REDF ended at; stages: one dict per stage
+    (scale factor, friction, pressure, kinetic energy); steps: time steps used; wall_time [s].
     """
 
     shape: ParticleShape

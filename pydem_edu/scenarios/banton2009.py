@@ -3,7 +3,9 @@
 ``TABLE2`` holds, for each of the 16 models, the parameters (particle type, phi_m, delta, CRd,
 CRs) and the paper's results, typed from Banton et al. (2009) Table 2.  ``preset(name)`` looks a
 model up ("model1" ... "model15", "model8b"); ``Section3Geometry`` builds the profile walls and the
-trapezoidal release box (NOTES section 2).  The avalanche runner itself is the subject of issue 3.
+trapezoidal release box (docs/paper-notes.md, section 3 geometry).  Packing, release, the run to
+rest and the measurements are not here: they are in :mod:`pydem_edu.scenarios.avalanche` (the
+scenario) and :mod:`pydem_edu.runs.avalanche` (the runner).
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """The section 4 laboratory chute (Savage & Hutter 1991, Hutter et al. 1995) as a value: ``ChuteScenario``.
 
 The paper's Tables 3-5 give the materials, the friction angles and the restitution with the bed;
-the chute's dimensions are not given anywhere we could find (NOTES section 6).  Every dimension
-is a parameter; the defaults and their derivation are in docs/section4.md.
+the chute's dimensions are not given anywhere we could find (docs/paper-notes.md, section 4
+chute and calibration).  Every dimension is a parameter; the defaults and their derivation are in
+docs/section4.md.
 
 Procedure (paper section 4.2):
 

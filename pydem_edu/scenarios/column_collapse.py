@@ -1,10 +1,13 @@
-"""The 2-D granular column collapse of ../shared/bench (the throughput benchmark's problem).
+"""The 2-D granular column collapse, the problem of the throughput benchmark (``pydem-edu bench``).
 
 nx x ny discs (radius uniform in [0.85, 1.15] x 0.3 m, areal density 3283 kg/m^2) on a
 hexagonal lattice of spacing a = 2 r_max x 1.001 (no initial overlap), centred on x = 0, the
 bottom row at y = a/2 just above a floor y = 0; gravity collapses it to both sides.  Contacts:
 linear spring K_n = K_s = 1.5e8 N/m (particle and floor stiffness 3e8 N/m in series, eq 1),
 viscous normal dashpot for e = 0.5, Coulomb friction mu = tan 25 deg; dt = 0.2 sqrt(m_min/K_n).
+The benchmark's LAMMPS side builds the same column from its own input (``lammps_collapse2d.in``,
+GRANULAR ``gran/hooke/history``), kept with its driver script outside the package
+(:mod:`pydem_edu.benchmarks.throughput`).
 """
 
 from __future__ import annotations
