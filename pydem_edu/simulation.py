@@ -87,7 +87,13 @@ class ContactArrays:
 
 
 class _ContactSet:
-    """Candidate pairs of one kind (particle-particle or particle-wall) and their history."""
+    """Candidate pairs of one kind (particle-particle or particle-wall) and their history.
+
+    Particle pairs: ``first``, ``second`` are the two disc rows of each candidate.  Particle-wall
+    contacts are kept per (disc, surface) (:class:`~pydem_edu.walls.WallArrays`): ``first`` is the
+    disc, ``second`` the surface, and the candidate's walls are the geometry rows ``row_disc``,
+    ``row_wall`` from ``run_start[k]`` to the next run's start.
+    """
 
     def __init__(self, model: ContactModel, track_energy: bool) -> None:
         self.model = model
@@ -101,6 +107,7 @@ class _ContactSet:
         self.active = np.zeros(0, dtype=np.int64)  # rows in contact at the last step
         self.last: dict[str, np.ndarray] = {}
         self.keys = np.zeros(0, dtype=np.int64)  # pair key of every candidate row
+        self.row_disc = self.row_wall = self.run_start = np.zeros(0, dtype=np.int64)  # wall candidates only
 
     def __len__(self) -> int:
         return len(self.first)
@@ -256,7 +263,7 @@ class Simulation:
                 dict(
                     body_a=self.discs.body[disc_a],
                     body_b=np.full(len(disc_a), -1) if is_wall else self.discs.body[second],
-                    wall=second if is_wall else np.full(len(disc_a), -1),
+                    wall=last["wall"] if is_wall else np.full(len(disc_a), -1),
                     disc_a=disc_a,
                     disc_b=np.full(len(disc_a), -1) if is_wall else second,
                     overlap=last["overlap"],
@@ -457,8 +464,9 @@ class Simulation:
             (self._pairs, candidates.disc_a, candidates.disc_b, False),
             (self._wall_contacts, candidates.wall_disc, candidates.wall, True),
         ):
-            if is_wall:  # already in key order (by disc, then wall)
-                keys = first.astype(np.int64) * len(self._wall_arrays) + second
+            if is_wall:  # one candidate per (disc, surface): a run of (disc, wall) rows
+                first, second = self._wall_runs(contact_set, first, second)
+                keys = first.astype(np.int64) * self._wall_arrays.n_surfaces + second
             else:  # sorted by key: the history carry-over needs no sort, and gathers run in memory order
                 keys = pair_keys(first, second, n)
                 order = np.argsort(keys)
@@ -470,10 +478,12 @@ class Simulation:
             contact_set.radius_first = d.radius[first]
             if is_wall:
                 walls = self._wall_arrays
+                wall = contact_set.row_wall[contact_set.run_start]  # a surface has one material
                 contact_set.body_second = np.full(len(first), -1)
-                contact_set.kn = series_stiffness(d.kn[first], walls.kn[second])
-                contact_set.ks = series_stiffness(d.ks[first], walls.ks[second])
-                contact_set.tan_friction = walls.tan_friction[second]  # the wall's delta replaces phi_m
+                contact_set.kn = series_stiffness(d.kn[first], walls.kn[wall])
+                contact_set.ks = series_stiffness(d.ks[first], walls.ks[wall])
+                # eq 3 with the substratum's delta in place of phi_mj: min(phi_m, delta)
+                contact_set.tan_friction = np.minimum(d.tan_friction[first], walls.tan_friction[wall])
                 contact_set.effective_mass = 1.0 / inverse_mass[d.body[first]]
                 contact_set.radius_sum = d.radius[first]
                 contact_set.smaller_radius = d.radius[first]
@@ -486,11 +496,25 @@ class Simulation:
                 contact_set.radius_sum = d.radius[first] + d.radius[second]
                 contact_set.smaller_radius = np.minimum(d.radius[first], d.radius[second])
 
+    def _wall_runs(self, contact_set: _ContactSet, disc: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Group the broad phase's (disc, wall) rows into runs of one disc and one surface.
+
+        Stores the rows (ordered by disc, surface, wall) and the runs' starts in ``contact_set``;
+        returns the disc and the surface of each run.
+        """
+        surface = self._wall_arrays.surface
+        order = np.lexsort((wall, surface[wall], disc))
+        disc, wall = disc[order], wall[order]
+        key = disc.astype(np.int64) * self._wall_arrays.n_surfaces + surface[wall]
+        run_start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, dtype=np.int64)
+        contact_set.row_disc, contact_set.row_wall, contact_set.run_start = disc, wall, run_start
+        return disc[run_start], surface[wall[run_start]]
+
     def _geometry(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray, is_wall: bool,
                   signed_overlap: bool = False) -> ContactGeometry:
         if is_wall:
-            return narrow_phase.disc_walls(x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
-                                           self._wall_arrays, signed_overlap)
+            return narrow_phase.disc_walls(x, y, contact_set.row_disc, contact_set.row_wall, contact_set.run_start,
+                                           contact_set.radius_sum, self._wall_arrays, signed_overlap)
         return narrow_phase.disc_pairs(x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
                                        signed_overlap)
 
@@ -503,7 +527,7 @@ class Simulation:
                 k = int(np.argmax(ratio))
                 row = g.rows[k]
                 body_a = int(contact_set.body_first[row])
-                other = f"wall {int(contact_set.second[row])}" if is_wall else f"body {int(contact_set.body_second[row])}"
+                other = f"wall {int(g.wall[k])}" if is_wall else f"body {int(contact_set.body_second[row])}"
                 raise ValueError(
                     f"bodies start overlapping: body {body_a} and {other} overlap by {g.overlap[k]:.4g} m = "
                     f"{ratio[k]:.3g} of the smaller radius (allowed: initial_overlap_tolerance = {tolerance:g}); "
@@ -646,6 +670,8 @@ class Simulation:
                             "normal_x": n_x, "normal_y": n_y,
                             "point_x": x[first] + a_x - (arm_x[first] if arm_x is not None else 0.0),
                             "point_y": y[first] + a_y - (arm_y[first] if arm_y is not None else 0.0)}
+        if is_wall:
+            contact_set.last["wall"] = g.wall
 
         f_x = normal_force * n_x - shear_force * n_y
         f_y = normal_force * n_y + shear_force * n_x
@@ -663,10 +689,11 @@ class Simulation:
         track = self.track_energy
         if is_wall:
             w = self._wall_arrays
-            rows, overlap, n_x, n_y, signed = _compiled.disc_walls(
-                x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
-                w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, track)
+            rows, overlap, n_x, n_y, wall, signed = _compiled.disc_walls(
+                x, y, contact_set.row_disc, contact_set.row_wall, contact_set.run_start, contact_set.radius_sum,
+                w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, track)
         else:
+            wall = None
             rows, overlap, n_x, n_y, signed = _compiled.disc_pairs(
                 x, y, contact_set.first, contact_set.second, contact_set.radius_sum, track)
         history = contact_set.history
@@ -684,7 +711,8 @@ class Simulation:
             normal_code, p0, p1, tangential_code, q0,
             self.dt, self._increment_dt, self.max_overlap_fraction, force, moment)
         if worst >= 0:
-            self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y), is_wall)
+            self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y, wall=wall if is_wall else None),
+                                is_wall)
         history.values = new
         if track:
             stored_n_old, stored_s_old = contact_set.stored
@@ -694,13 +722,15 @@ class Simulation:
         contact_set.active = rows
         contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
                             "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
+        if is_wall:
+            contact_set.last["wall"] = wall
 
     def _overlap_error(self, contact_set: _ContactSet, g: ContactGeometry, is_wall: bool) -> None:
         ratio = g.overlap / contact_set.smaller_radius[g.rows]
         k = int(np.argmax(ratio))
         row = g.rows[k]
         body = int(contact_set.body_first[row])
-        other = f"wall {int(contact_set.second[row])}" if is_wall else f"body {int(contact_set.body_second[row])}"
+        other = f"wall {int(g.wall[k])}" if is_wall else f"body {int(contact_set.body_second[row])}"
         raise SimulationError(
             f"overlap of {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the radius between body {body} and {other} "
             f"exceeds max_overlap_fraction = {self.max_overlap_fraction:g}: contacts too soft for these speeds, "

@@ -3,9 +3,12 @@
 A wall is rigid and fixed.  A disc touches a wall where its centre lies within its radius of the
 wall's closest point; the contact normal points from that closest point to the disc centre, so
 both sides of a segment and both the concave (inside) and convex (outside) sides of an arc work.
-Where two walls join with a common tangent (a profile), their ends are made "open"
+Where two walls join (a profile), their ends at the joint are made "open"
 (``end_caps=(.., False)``): a disc whose closest point would be that end belongs to the
-neighbouring wall, so it is not pushed twice at the joint.
+neighbouring wall, so it is not pushed twice at the joint; a disc above a convex corner touches
+the corner point, once.  Walls joined smoothly (or at a convex corner of a solid bed) form one
+*surface*, and a disc's contact with a surface keeps its history from one wall onto the next
+(:class:`WallArrays`).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from abc import ABC
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from pydem_edu.materials import Material
 from pydem_edu.validation import require_in_range, require_positive, require_vector
@@ -155,6 +159,12 @@ def slope_arc_flat(
     return walls
 
 
+#: two wall ends closer than this [m] (plus 1e-12 of their distance from the origin) are one joint
+JOINT_TOLERANCE = 1e-9
+#: |t_a x t_b| below this: the walls meet with a common tangent (a smooth joint)
+TANGENT_TOLERANCE = 1e-6
+
+
 @dataclass
 class WallArrays:
     """All walls as arrays (one row per wall), for the vectorized narrow phase.
@@ -163,6 +173,19 @@ class WallArrays:
     p1 = (radius, 0), angle0 = start angle [rad], span [rad].  caps (n, 2) bool.
     kn, ks [N/m], tan_friction per wall; side: 0 both sides, +1 left / inside, -1 right /
     outside free (one-sided walls, see :class:`Wall`).
+
+    Joints and surfaces.  Two walls whose open ends (``end_caps`` False) meet at one point form a
+    *joint*: ``neighbour[k, e]`` is the wall joined to end e (0 start, 1 end) of wall k, or -1, and
+    ``neighbour_end[k, e]`` which of its ends.  Walls joined head to tail with the same material
+    and side make one ``surface`` (an int per wall) when they meet with a common tangent, or, for
+    one-sided walls, at a convex corner (the free side on the outside of the turn).  A disc has at
+    most one contact with a surface, and that contact keeps its history (the hysteretic law's
+    loading force, the shear spring) while it passes from one wall of the surface onto the next.
+    At a concave corner the two walls are separate surfaces: a disc in the corner touches both.
+
+    The corner point of a joint: a disc whose centre lies beyond the joined ends of both walls
+    (in the wedge between their normals, above a convex corner) touches the corner point itself;
+    the wall of the two with the lower index reports that contact, so it exists once.
     """
 
     kind: np.ndarray
@@ -175,6 +198,9 @@ class WallArrays:
     ks: np.ndarray
     tan_friction: np.ndarray
     side: np.ndarray
+    neighbour: np.ndarray
+    neighbour_end: np.ndarray
+    surface: np.ndarray
 
     @classmethod
     def from_walls(cls, walls: list[Wall]) -> WallArrays:
@@ -193,7 +219,7 @@ class WallArrays:
                 angle0[k], span[k] = math.radians(wall.start_deg), math.radians(wall.span_deg)
             else:
                 raise TypeError(f"walls must be Segment or Arc, got {wall!r}")
-        return cls(
+        arrays = cls(
             kind=kind,
             p0=p0,
             p1=p1,
@@ -204,34 +230,157 @@ class WallArrays:
             ks=np.array([w.material.ks for w in walls], dtype=float),
             tan_friction=np.array([w.material.tan_friction for w in walls], dtype=float),
             side=np.array([w.side_sign for w in walls], dtype=float),
+            neighbour=np.full((n, 2), -1, dtype=np.int64),
+            neighbour_end=np.zeros((n, 2), dtype=np.int64),
+            surface=np.arange(n, dtype=np.int64),
         )
+        arrays._find_joints()
+        return arrays
 
     def __len__(self) -> int:
         return int(self.kind.shape[0])
 
+    @property
+    def n_surfaces(self) -> int:
+        return int(self.surface.max()) + 1 if len(self) else 0
+
+    # ------------------------------------------------------------------ joints
+    def end_points(self) -> np.ndarray:
+        """(n, 2, 2): the start and end point [m] of every wall."""
+        ends = np.stack([self.p0, self.p1], axis=1)
+        arcs = np.flatnonzero(self.kind == 1)
+        for e, angle in enumerate((self.angle0[arcs], self.angle0[arcs] + self.span[arcs])):
+            ends[arcs, e] = self.p0[arcs] + self.p1[arcs, :1] * np.column_stack([np.cos(angle), np.sin(angle)])
+        return ends
+
+    def end_tangents(self) -> np.ndarray:
+        """(n, 2, 2): the unit tangent at the start and at the end of every wall, walking start -> end."""
+        direction = self.p1 - self.p0
+        segment = direction / np.maximum(np.hypot(direction[:, 0], direction[:, 1]), 1e-300)[:, None]
+        tangents = np.stack([segment, segment], axis=1)
+        arcs = np.flatnonzero(self.kind == 1)
+        for e, angle in enumerate((self.angle0[arcs], self.angle0[arcs] + self.span[arcs])):
+            tangents[arcs, e] = np.column_stack([-np.sin(angle), np.cos(angle)])  # counter-clockwise
+        return tangents
+
+    def _find_joints(self) -> None:
+        """Set ``neighbour``, ``neighbour_end`` and ``surface`` (see the class docstring)."""
+        n = len(self)
+        if n < 2:
+            return
+        ends = self.end_points().reshape(2 * n, 2)
+        is_open = ~self.caps.reshape(2 * n)
+        candidates = np.flatnonzero(is_open)
+        if candidates.size < 2:
+            return
+        scale = JOINT_TOLERANCE * (1.0 + float(np.abs(ends[candidates]).max()) * 1e-3)
+        pairs = cKDTree(ends[candidates]).query_pairs(scale, output_type="ndarray")
+        a, b = candidates[pairs[:, 0]], candidates[pairs[:, 1]]
+        shared = np.concatenate([a, b])
+        if shared.size != np.unique(shared).size:
+            point = ends[np.bincount(shared).argmax()]
+            raise ValueError(f"more than two open wall ends meet at ({point[0]:.6g}, {point[1]:.6g}) m: a joint "
+                             "joins exactly two walls (cap the other ends, end_caps=(True, ...))")
+        wall_a, end_a, wall_b, end_b = a // 2, a % 2, b // 2, b % 2
+        self.neighbour[wall_a, end_a], self.neighbour_end[wall_a, end_a] = wall_b, end_b
+        self.neighbour[wall_b, end_b], self.neighbour_end[wall_b, end_b] = wall_a, end_a
+        # one surface: head to tail, same side and material, and smooth or (one-sided) convex
+        tangents = self.end_tangents()
+        head_to_tail = end_a != end_b
+        into = np.where(end_a == 1, wall_a, wall_b)  # the wall walked out of at its end ...
+        out = np.where(end_a == 1, wall_b, wall_a)  # ... into the next one at its start
+        turn = tangents[into, 1, 0] * tangents[out, 0, 1] - tangents[into, 1, 1] * tangents[out, 0, 0]
+        side = self.side[into]
+        smooth = np.abs(turn) <= TANGENT_TOLERANCE
+        convex = (side != 0.0) & (side * turn < 0.0)
+        same = ((self.side[into] == self.side[out]) & (self.kn[into] == self.kn[out]) & (self.ks[into] == self.ks[out])
+                & (self.tan_friction[into] == self.tan_friction[out]))
+        link = head_to_tail & same & (smooth | convex)
+        parent = np.arange(n)
+
+        def root(k: int) -> int:
+            while parent[k] != k:
+                parent[k] = parent[parent[k]]
+                k = parent[k]
+            return k
+
+        for i, j in zip(into[link].tolist(), out[link].tolist(), strict=True):  # once per joint, at construction
+            ri, rj = root(i), root(j)
+            parent[max(ri, rj)] = min(ri, rj)
+        roots = np.array([root(k) for k in range(n)])
+        _, self.surface = np.unique(roots, return_inverse=True)
+        self.surface = self.surface.astype(np.int64)
+
+    def _beyond_end(self, points: np.ndarray, wall: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """True where a point lies beyond end ``end`` (0 start, 1 end) of ``wall``: past the segment's
+        end along its direction, or outside the arc's angular span on that end's side."""
+        beyond = np.zeros(len(wall), dtype=bool)
+        is_arc = self.kind[wall] == 1
+        rows = np.flatnonzero(~is_arc)
+        if rows.size:
+            start, direction = self.p0[wall[rows]], self.p1[wall[rows]] - self.p0[wall[rows]]
+            s = np.einsum("ij,ij->i", points[rows] - start, direction) / np.einsum("ij,ij->i", direction, direction)
+            beyond[rows] = np.where(end[rows] == 0, s < 0.0, s > 1.0)
+        rows = np.flatnonzero(is_arc)
+        if rows.size:
+            w = wall[rows]
+            radial = points[rows] - self.p0[w]
+            relative = np.mod(np.arctan2(radial[:, 1], radial[:, 0]) - self.angle0[w], 2.0 * np.pi)
+            past = relative > self.span[w]
+            # outside the span: the end whose angle is closer (mid-way through the gap)
+            nearer_start = relative - self.span[w] > 0.5 * (2.0 * np.pi - self.span[w])
+            beyond[rows] = past & np.where(end[rows] == 0, nearer_start, ~nearer_start)
+        return beyond
+
+    def _owns_corner(self, points: np.ndarray, wall: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """True where the point lies beyond a joined end ``end`` of ``wall`` *and* beyond the joined
+        end of its neighbour (the corner's wedge), and ``wall`` is the lower-indexed of the two."""
+        other = self.neighbour[wall, end]
+        owns = (other >= 0) & (wall < other)
+        rows = np.flatnonzero(owns)
+        if rows.size:
+            owns[rows] = self._beyond_end(points[rows], other[rows], self.neighbour_end[wall[rows], end[rows]])
+        return owns
+
+    # ------------------------------------------------------------------ distance
     def distance(self, points: np.ndarray, wall: np.ndarray, open_ends: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Distance [m] and unit normal (wall -> point) for each (point, wall index) row.
 
         Rows whose closest point would be an open end get distance = inf, unless ``open_ends``
-        is False (the broad phase: a disc near the end of a wall must stay a candidate).
+        is False (the broad phase: a disc near the end of a wall must stay a candidate), or the
+        point lies in the wedge of a joint's corner that this wall owns (see the class docstring).
+        """
+        distance, normal, capped = self.distance_and_gap(points, wall)
+        return (distance if open_ends else capped), normal
+
+    def distance_and_gap(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distance with open ends [m], unit normal, distance with every end capped [m]) per row.
+
+        The capped distance is finite everywhere: the energy ledger uses it as the gap of a
+        contact that has just opened past a wall's end.
         """
         if not np.any(self.kind):  # segments only (the common case): no split
-            return self._segment(points, wall, open_ends)
+            return self._segment(points, wall)
         distance = np.full(len(wall), np.inf)
+        capped = np.full(len(wall), np.inf)
         normal = np.zeros((len(wall), 2))
         is_arc = self.kind[wall] == 1
         for rows, function in ((np.flatnonzero(~is_arc), self._segment), (np.flatnonzero(is_arc), self._arc)):
             if rows.size:
-                distance[rows], normal[rows] = function(points[rows], wall[rows], open_ends)
-        return distance, normal
+                distance[rows], normal[rows], capped[rows] = function(points[rows], wall[rows])
+        return distance, normal, capped
 
-    def _segment(self, points: np.ndarray, wall: np.ndarray, open_ends: bool) -> tuple[np.ndarray, np.ndarray]:
+    def _segment(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         start, end = self.p0[wall], self.p1[wall]
         direction = end - start
         s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
-        open_end = (((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])) & open_ends
+        open_end = ((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])
+        rows = np.flatnonzero(open_end)
+        if rows.size:  # the corner of a joint stays touchable, once
+            open_end[rows] = ~self._owns_corner(points[rows], wall[rows], (s[rows] > 1.0).astype(np.int64))
         closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
-        distance, normal = _distance_and_normal(points - closest, open_end)
+        capped, normal = _distance_and_normal(points - closest)
+        distance = np.where(open_end, np.inf, capped)
         side = self.side[wall]
         candidates = np.flatnonzero(side != 0.0)
         if candidates.size:  # one-sided: signed distance along the free side's normal
@@ -248,10 +397,10 @@ class WallArrays:
             use = (beyond == 0.0) | ((signed < 0.0) & (beyond <= -signed) & open_end_near)
             rows = candidates[use]
             normal[rows] = free[use]
-            distance[rows] = signed[use]
-        return distance, normal
+            distance[rows] = capped[rows] = signed[use]
+        return distance, normal, capped
 
-    def _arc(self, points: np.ndarray, wall: np.ndarray, open_ends: bool) -> tuple[np.ndarray, np.ndarray]:
+    def _arc(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         center, radius = self.p0[wall], self.p1[wall, 0]
         radial = points - center
         rho = np.hypot(radial[:, 0], radial[:, 1])
@@ -265,19 +414,23 @@ class WallArrays:
         nearer0 = np.sum((points - end0) ** 2, axis=1) <= np.sum((points - end1) ** 2, axis=1)
         end = np.where(nearer0[:, None], end0, end1)
         closest = np.where(within[:, None], on_circle, end)
-        open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1]) & open_ends
-        distance, normal = _distance_and_normal(points - closest, open_end)
+        open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1])
+        rows = np.flatnonzero(open_end)
+        if rows.size:  # the corner of a joint stays touchable, once
+            open_end[rows] = ~self._owns_corner(points[rows], wall[rows], (~nearer0[rows]).astype(np.int64))
+        capped, normal = _distance_and_normal(points - closest)
+        distance = np.where(open_end, np.inf, capped)
         side = self.side[wall]
         one_sided = (side != 0.0) & within & (rho > 0.0)
         if np.any(one_sided):  # inside free (+1): distance R - rho, normal towards the centre
             rows = np.flatnonzero(one_sided)
             outward = radial[rows] / rho[rows, None]
             normal[rows] = -side[rows, None] * outward
-            distance[rows] = side[rows] * (radius[rows] - rho[rows])
-        return distance, normal
+            distance[rows] = capped[rows] = side[rows] * (radius[rows] - rho[rows])
+        return distance, normal, capped
 
 
-def _distance_and_normal(offset: np.ndarray, open_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _distance_and_normal(offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     distance = np.hypot(offset[:, 0], offset[:, 1])
     normal = offset / np.where(distance > 0.0, distance, 1.0)[:, None]
-    return np.where(open_end, np.inf, distance), normal
+    return distance, normal

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
 from contact_laws.base import ContactBatch, NormalLaw
-from pydem_edu import Arc, CundallLocalDamping, Segment, Simulation, VelocityVerlet
+from pydem_edu import Arc, CundallLocalDamping, Segment, Simulation, VelocityVerlet, slope_arc_flat
 from pydem_edu.contacts import compiled
 from pydem_edu.scenarios.column_collapse import column_collapse
 from pydem_edu.walls import WallArrays
@@ -147,15 +147,19 @@ WALLS = [Segment((0.0, 0.0), (4.0, 1.0), BED), Segment((0.0, 0.0), (4.0, 1.0), B
          Arc((-3.0, 0.0), 1.5, -60.0, 60.0, BED, side="outside", end_caps=(True, True))]
 
 
-@given(x=st.floats(-6.0, 8.0), y=st.floats(-4.0, 5.0), open_ends=st.booleans())
-def test_wall_distance_twin_matches_wall_arrays(x, y, open_ends):
-    walls = WallArrays.from_walls(WALLS)
-    index = np.arange(len(WALLS))
-    distance, normal = walls.distance(np.tile([x, y], (len(WALLS), 1)), index, open_ends=open_ends)
+#: a profile with a convex corner (ledge -> slope) and two tangent joints (slope -> arc -> flat)
+PROFILE = slope_arc_flat(45.0, 3.0, 2.0, 4.0, BED, foot_x=2.0, back_length=2.0)
+
+
+@given(x=st.floats(-6.0, 8.0), y=st.floats(-4.0, 5.0), profile=st.booleans())
+def test_wall_distance_twin_matches_wall_arrays(x, y, profile):
+    walls = WallArrays.from_walls(PROFILE if profile else WALLS)
+    index = np.arange(len(walls))
+    distance, normal, capped = walls.distance_and_gap(np.tile([x, y], (len(walls), 1)), index)
     for k in index:
-        d, n_x, n_y = compiled.wall_distance(x, y, walls.kind[k], walls.p0[k, 0], walls.p0[k, 1], walls.p1[k, 0],
-                                             walls.p1[k, 1], walls.angle0[k], walls.span[k], walls.caps[k, 0],
-                                             walls.caps[k, 1], walls.side[k], open_ends)
+        d, n_x, n_y, c = compiled.wall_distance(x, y, k, walls.kind, walls.p0, walls.p1, walls.angle0, walls.span,
+                                                walls.caps, walls.side, walls.neighbour, walls.neighbour_end)
+        assert c == pytest.approx(capped[k], abs=1e-12), (k, x, y)
         if math.isinf(distance[k]):
             assert math.isinf(d), (k, x, y)
             continue

@@ -17,7 +17,7 @@ def test_shear_force_never_exceeds_coulomb_bound(rs):
     """|F_s| <= max(R_s, F_n tan phi_m) at every contact and step of a collapse with two materials.
 
     Half the discs have phi = 15 deg, half 35 deg, the floor delta = 20 deg: pairs must use the
-    smaller angle (eq 3), wall contacts the wall's delta.
+    smaller angle (eq 3), wall contacts the smaller of the disc's phi and the wall's delta.
     """
     sim = column_collapse(8, 8, model=ContactModel(HystereticCR(CR=0.5), Coulomb(Rs=rs)))
     tan_disc = np.where(np.arange(len(sim.discs)) % 2 == 0, math.tan(math.radians(15.0)), math.tan(math.radians(35.0)))
@@ -30,7 +30,7 @@ def test_shear_force_never_exceeds_coulomb_bound(rs):
         c = sim.contacts
         if not len(c):
             continue
-        tan_phi = np.where(c.is_wall, math.tan(math.radians(20.0)),
+        tan_phi = np.where(c.is_wall, np.minimum(tan_disc[c.disc_a], math.tan(math.radians(20.0))),
                            np.minimum(tan_disc[c.disc_a], tan_disc[np.maximum(c.disc_b, 0)]))
         limit = np.maximum(rs, c.normal_force * tan_phi)
         assert np.all(np.abs(c.shear_force) <= limit * (1 + 1e-12) + 1e-9)
@@ -72,6 +72,21 @@ def test_clump_slides_at_coulomb_acceleration(alpha, delta):
     assert measured == pytest.approx(expected, rel=0.01)
     # friction at the base tilts it onto its front disc by ~ (mu m g r / d) / K_n / d ~ 1e-3 rad, no more
     assert abs(sim.bodies.angle[0] + a) < 5e-3, "a flat two-disc clump slides without turning over"
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_substratum_friction_is_the_smaller_of_phi_and_delta(kernel):
+    """Eqs 1-3 with the substratum in place of particle j: the contact angle is min(phi_m, delta).
+
+    A clump with phi_m = 10 deg on a 20 deg incline whose delta is 30 deg slides at
+    g (sin a - cos a tan 10 deg) = 1.73 m/s^2; with delta alone (30 deg > 20 deg) it would stick.
+    """
+    a, down, normal, wall = _incline(20.0, 30.0)
+    slippery = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=10.0)
+    clump = Clump([(-0.18, 0.0, 0.3), (0.18, 0.0, 0.3)], slippery, position=(0.3 - 1e-4) * normal, angle=-a)
+    sim = Simulation([clump], [wall], ContactModel(LinearElastic(), Coulomb()), kernel=kernel)
+    expected = G * (math.sin(a) - math.cos(a) * math.tan(math.radians(10.0)))
+    assert _acceleration_along(sim, down) == pytest.approx(expected, rel=0.01)
 
 
 @pytest.mark.parametrize("alpha, delta", [(20.0, 25.0), (30.0, 12.0)])

@@ -105,83 +105,134 @@ def disc_pairs(x, y, first, second, radius_sum, signed):
 
 
 @njit(cache=True)
-def wall_distance(px, py, kind, p0x, p0y, p1x, p1y, angle0, span, cap0, cap1, side, open_ends):
-    """Compiled :meth:`~pydem_edu.walls.WallArrays.distance` for one point and one wall: (distance, n_x, n_y)."""
-    if kind == 0:  # segment from p0 to p1
-        dx = p1x - p0x
-        dy = p1y - p0y
-        s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
-        open_end = ((s < 0.0 and not cap0) or (s > 1.0 and not cap1)) and open_ends
-        t = min(max(s, 0.0), 1.0)
-        ox = px - (p0x + t * dx)
-        oy = py - (p0y + t * dy)
-        distance = math.hypot(ox, oy)
-        safe = distance if distance > 0.0 else 1.0
-        n_x = ox / safe
-        n_y = oy / safe
-        if open_end:
-            distance = np.inf
-        if side != 0.0:  # one-sided: signed distance along the free side's normal
-            length = math.hypot(dx, dy)
-            free_x = side * -dy / length
-            free_y = side * dx / length
-            signed = (px - p0x) * free_x + (py - p0y) * free_y
-            beyond = max(max(-s, s - 1.0), 0.0) * length
-            open_end_near = (not cap0) if s < 0.0 else (not cap1)
-            if beyond == 0.0 or (signed < 0.0 and beyond <= -signed and open_end_near):
-                return signed, free_x, free_y
-        return distance, n_x, n_y
-    # arc: centre p0, radius p1x, from angle0 over span [rad]
-    radius = p1x
-    rx = px - p0x
-    ry = py - p0y
-    rho = math.hypot(rx, ry)
-    relative = (math.atan2(ry, rx) - angle0) % (2.0 * np.pi)
-    within = relative <= span
-    if within:
-        scale = radius / (rho if rho > 0.0 else 1.0)
-        cx = p0x + rx * scale
-        cy = p0y + ry * scale
-        nearer0 = True
-    else:
-        a1 = angle0 + span
-        e0x = p0x + radius * math.cos(angle0)
-        e0y = p0y + radius * math.sin(angle0)
-        e1x = p0x + radius * math.cos(a1)
-        e1y = p0y + radius * math.sin(a1)
-        nearer0 = (px - e0x) ** 2 + (py - e0y) ** 2 <= (px - e1x) ** 2 + (py - e1y) ** 2
-        cx = e0x if nearer0 else e1x
-        cy = e0y if nearer0 else e1y
-    open_end = (not within) and ((not cap0) if nearer0 else (not cap1)) and open_ends
-    ox = px - cx
-    oy = py - cy
-    distance = math.hypot(ox, oy)
-    safe = distance if distance > 0.0 else 1.0
-    if side != 0.0 and within and rho > 0.0:  # inside free (+1): distance R - rho, normal to the centre
-        return side * (radius - rho), -side * rx / rho, -side * ry / rho
-    return (np.inf if open_end else distance), ox / safe, oy / safe
+def _beyond_end(px, py, w, end, kind, p0, p1, angle0, span):
+    """Compiled :meth:`~pydem_edu.walls.WallArrays._beyond_end` for one point and one wall end."""
+    if kind[w] == 0:
+        dx = p1[w, 0] - p0[w, 0]
+        dy = p1[w, 1] - p0[w, 1]
+        s = ((px - p0[w, 0]) * dx + (py - p0[w, 1]) * dy) / (dx * dx + dy * dy)
+        return s < 0.0 if end == 0 else s > 1.0
+    relative = (math.atan2(py - p0[w, 1], px - p0[w, 0]) - angle0[w]) % (2.0 * np.pi)
+    if relative <= span[w]:
+        return False
+    nearer_start = relative - span[w] > 0.5 * (2.0 * np.pi - span[w])
+    return nearer_start if end == 0 else not nearer_start
 
 
 @njit(cache=True)
-def disc_walls(x, y, disc, wall, radius, kind, p0, p1, angle0, span, caps, side, signed):
-    """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_walls`: (rows, overlap, n_x, n_y, signed overlap)."""
-    n = disc.shape[0]
-    rows, overlap, normal_x, normal_y, signed_overlap = _geometry_buffers(n, signed)
+def _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end):
+    """True past an open end, unless the point is in the wedge of a joint corner that ``w`` owns."""
+    other = neighbour[w, end]
+    if other < 0 or other < w:
+        return True
+    return not _beyond_end(px, py, other, neighbour_end[w, end], kind, p0, p1, angle0, span)
+
+
+@njit(cache=True)
+def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end):
+    """Compiled :meth:`~pydem_edu.walls.WallArrays.distance_and_gap` for one point and wall ``w``:
+    (distance with open ends, n_x, n_y, distance with every end capped)."""
+    if kind[w] == 0:  # segment from p0 to p1
+        p0x = p0[w, 0]
+        p0y = p0[w, 1]
+        dx = p1[w, 0] - p0x
+        dy = p1[w, 1] - p0y
+        s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
+        open_end = False
+        if s < 0.0 and not caps[w, 0]:
+            open_end = _open_end(px, py, w, 0, kind, p0, p1, angle0, span, neighbour, neighbour_end)
+        elif s > 1.0 and not caps[w, 1]:
+            open_end = _open_end(px, py, w, 1, kind, p0, p1, angle0, span, neighbour, neighbour_end)
+        t = min(max(s, 0.0), 1.0)
+        ox = px - (p0x + t * dx)
+        oy = py - (p0y + t * dy)
+        capped = math.hypot(ox, oy)
+        safe = capped if capped > 0.0 else 1.0
+        n_x = ox / safe
+        n_y = oy / safe
+        if side[w] != 0.0:  # one-sided: signed distance along the free side's normal
+            length = math.hypot(dx, dy)
+            free_x = side[w] * -dy / length
+            free_y = side[w] * dx / length
+            signed = (px - p0x) * free_x + (py - p0y) * free_y
+            beyond = max(max(-s, s - 1.0), 0.0) * length
+            open_end_near = (not caps[w, 0]) if s < 0.0 else (not caps[w, 1])
+            if beyond == 0.0 or (signed < 0.0 and beyond <= -signed and open_end_near):
+                return signed, free_x, free_y, signed
+        return (np.inf if open_end else capped), n_x, n_y, capped
+    # arc: centre p0, radius p1x, from angle0 over span [rad]
+    radius = p1[w, 0]
+    rx = px - p0[w, 0]
+    ry = py - p0[w, 1]
+    rho = math.hypot(rx, ry)
+    relative = (math.atan2(ry, rx) - angle0[w]) % (2.0 * np.pi)
+    within = relative <= span[w]
+    open_end = False
+    if within:
+        scale = radius / (rho if rho > 0.0 else 1.0)
+        cx = p0[w, 0] + rx * scale
+        cy = p0[w, 1] + ry * scale
+    else:
+        a1 = angle0[w] + span[w]
+        e0x = p0[w, 0] + radius * math.cos(angle0[w])
+        e0y = p0[w, 1] + radius * math.sin(angle0[w])
+        e1x = p0[w, 0] + radius * math.cos(a1)
+        e1y = p0[w, 1] + radius * math.sin(a1)
+        nearer0 = (px - e0x) ** 2 + (py - e0y) ** 2 <= (px - e1x) ** 2 + (py - e1y) ** 2
+        cx = e0x if nearer0 else e1x
+        cy = e0y if nearer0 else e1y
+        end = 0 if nearer0 else 1
+        if not caps[w, end]:
+            open_end = _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end)
+    ox = px - cx
+    oy = py - cy
+    capped = math.hypot(ox, oy)
+    safe = capped if capped > 0.0 else 1.0
+    if side[w] != 0.0 and within and rho > 0.0:  # inside free (+1): distance R - rho, normal to the centre
+        d = side[w] * (radius - rho)
+        return d, -side[w] * rx / rho, -side[w] * ry / rho, d
+    return (np.inf if open_end else capped), ox / safe, oy / safe, capped
+
+
+@njit(cache=True)
+def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0, span, caps, side, neighbour,
+               neighbour_end, signed):
+    """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_walls`:
+    (runs in contact, overlap, n_x, n_y, wall touched, signed overlap of every run)."""
+    n_runs = run_start.shape[0]
+    n_rows = row_disc.shape[0]
+    rows, overlap, normal_x, normal_y, signed_overlap = _geometry_buffers(n_runs, signed)
+    touched = np.empty(n_runs, dtype=np.int64)
     count = 0
-    for i in range(n):
-        w = wall[i]
-        distance, n_x, n_y = wall_distance(x[disc[i]], y[disc[i]], kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1],
-                                           angle0[w], span[w], caps[w, 0], caps[w, 1], side[w], True)
-        u = radius[i] - distance
+    for k in range(n_runs):
+        stop = run_start[k + 1] if k + 1 < n_runs else n_rows
+        disc = row_disc[run_start[k]]
+        best = -np.inf
+        best_gap = -np.inf
+        best_x = 0.0
+        best_y = 0.0
+        best_wall = -1
+        for i in range(run_start[k], stop):
+            w = row_wall[i]
+            distance, n_x, n_y, capped = wall_distance(x[disc], y[disc], w, kind, p0, p1, angle0, span, caps, side,
+                                                       neighbour, neighbour_end)
+            u = radius[k] - distance
+            if u > best:
+                best = u
+                best_x = n_x
+                best_y = n_y
+                best_wall = w
+            best_gap = max(best_gap, radius[k] - capped)
         if signed:
-            signed_overlap[i] = u if math.isfinite(u) else 0.0
-        if u > 0.0:
-            rows[count] = i
-            overlap[count] = u
-            normal_x[count] = n_x
-            normal_y[count] = n_y
+            signed_overlap[k] = best_gap
+        if best > 0.0:
+            rows[count] = k
+            overlap[count] = best
+            normal_x[count] = best_x
+            normal_y[count] = best_y
+            touched[count] = best_wall
             count += 1
-    return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], signed_overlap
+    return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], touched[:count], signed_overlap
 
 
 @njit(cache=True)

@@ -1,0 +1,148 @@
+"""Joints of a wall profile: a convex corner is touched once, and a contact keeps its history
+when the disc passes from one wall of a smooth profile onto the next."""
+
+import math
+
+import numpy as np
+import pytest
+
+from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearElastic
+from pydem_edu import Disc, Material, Segment, Simulation, slope_arc_flat
+from pydem_edu.walls import WallArrays
+
+ROCK = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=25.0)
+BED = Material(kn=1.5e8, ks=1.5e8, friction_deg=25.0)
+R = 0.3
+G = 9.81
+
+
+def _ledge_profile():
+    """Ledge (y = 10, x < top) -> 45 deg slope -> arc -> flat: a convex corner at the ledge's end."""
+    walls = slope_arc_flat(45.0, 10.0, 3.0, 20.0, BED, back_length=5.0)
+    corner = walls[0].end
+    return walls, corner
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+@pytest.mark.parametrize("bisector_deg", [67.5, 80.0, 55.0])
+def test_disc_thrown_at_a_convex_corner_bounces_off_it(kernel, bisector_deg):
+    """A disc whose centre comes in through the wedge above the corner (between the two walls'
+    normals, 90 deg and 45 deg here) meets the corner point: an elastic, frictionless impact sends
+    it back along its path at the same speed (head-on at a point), and it never enters the bed."""
+    walls, corner = _ledge_profile()
+    direction = np.array([math.cos(math.radians(bisector_deg)), math.sin(math.radians(bisector_deg))])
+    start = corner + (R + 0.2) * direction
+    disc = Disc(R, ROCK, position=start, velocity=-1.0 * direction)
+    sim = Simulation([disc], walls, ContactModel(LinearElastic(), Frictionless()), gravity=(0.0, 0.0), kernel=kernel)
+    sim.run(duration=0.6)
+    v = sim.bodies.velocity[0]
+    assert v @ direction == pytest.approx(1.0, rel=1e-3), "the disc comes back out of the corner"
+    assert np.linalg.norm(v) == pytest.approx(1.0, rel=1e-3)
+    assert np.linalg.norm(sim.bodies.position[0] - corner) > R, "its centre stays out of reach of the corner"
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_corner_contact_is_counted_once(kernel):
+    """A disc resting on the corner point (centre straight above it, in the wedge) with gravity
+    off and a small overlap feels one contact, with the force K_n U of one spring."""
+    walls, corner = _ledge_profile()
+    overlap = 1e-4
+    direction = np.array([math.cos(math.radians(67.5)), math.sin(math.radians(67.5))])
+    disc = Disc(R, ROCK, position=corner + (R - overlap) * direction)
+    sim = Simulation([disc], walls, ContactModel(LinearElastic(), Frictionless()), gravity=(0.0, 0.0), kernel=kernel)
+    sim.step()
+    contacts = sim.contacts
+    assert len(contacts) == 1
+    kn = 1.5e8 * 1.5e8 / 3e8
+    assert contacts.normal_force[0] == pytest.approx(kn * overlap, rel=1e-6)
+    assert contacts.normal[0] @ direction == pytest.approx(1.0, abs=1e-9)
+
+
+def test_profile_joints_are_found_and_classified():
+    """slope_arc_flat with a ledge is one surface: the ledge/slope corner is convex, the two
+    other joints are tangent; a box's capped walls are each a surface of their own."""
+    walls, _ = _ledge_profile()
+    box = [Segment((0.0, 0.0), (1.0, 0.0), BED), Segment((1.0, 0.0), (1.0, 1.0), BED)]
+    arrays = WallArrays.from_walls(walls + box)
+    assert arrays.surface.tolist() == [0, 0, 0, 0, 1, 2]
+    assert arrays.neighbour[:4].tolist() == [[-1, 1], [0, 2], [1, 3], [2, -1]]
+    assert np.all(arrays.neighbour[4:] == -1)
+
+
+def _slide_across_joint(kernel: str, resolve: bool):
+    """A disc rolling down the 45 deg slope onto a 3 m arc, plain eqs 8-9 at CR = 0.2: forces per step."""
+    walls = slope_arc_flat(45.0, 6.0, 3.0, 20.0, BED)
+    alpha = math.radians(45.0)
+    down, normal = np.array([math.cos(alpha), -math.sin(alpha)]), np.array([math.sin(alpha), math.cos(alpha)])
+    joint = walls[0].end
+    m = ROCK.density * math.pi * R * R
+    start = joint - 1.5 * down + (R - 0.7 * m * G * math.cos(alpha) / 0.75e8) * normal
+    model = ContactModel(HystereticCR(CR=0.2, resolve_turning_point=resolve), Coulomb())
+    sim = Simulation([Disc(R, ROCK, position=start)], walls, model, kernel=kernel)
+    normal_force, shear_force, wall, residual = [], [], [], []
+    for _ in range(int(1.5 / sim.dt)):
+        sim.step()
+        c = sim.contacts
+        residual.append(sim.energy.residual)
+        if len(c) != 1:
+            normal_force.append(np.nan), shear_force.append(np.nan), wall.append(-1)
+            continue
+        normal_force.append(c.normal_force[0]), shear_force.append(c.shear_force[0]), wall.append(c.wall[0])
+    return (np.array(normal_force) / (m * G), np.array(shear_force) / (m * G), np.array(wall),
+            np.array(residual) / (m * G * R))
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_contact_history_carries_across_a_tangent_joint(kernel):
+    """Passing from the slope onto the arc (a tangent joint), the contact keeps its normal and
+    shear history: both forces change smoothly (the arc adds m v^2 / Rc gradually), where a new
+    contact would restart the shear spring at zero and the hysteretic loading branch from zero."""
+    fn, fs, wall, residual = _slide_across_joint(kernel, resolve=False)
+    switch = np.flatnonzero((wall[:-1] == 0) & (wall[1:] == 1))
+    assert len(switch) == 1, "the disc passes the joint once, in contact all along"
+    k = int(switch[0])
+    settled = slice(k - 2000, k - 1)
+    assert np.all(np.isfinite(fn[k - 2000:k + 2000]))
+    assert fn[settled].mean() == pytest.approx(math.cos(math.radians(45.0)), rel=0.05)
+    jump_n = abs(fn[k + 1] - fn[k])
+    jump_s = abs(fs[k + 1] - fs[k])
+    assert jump_n < 0.01, f"F_n jumps by {jump_n:.3g} mg at the joint"
+    assert jump_s < 0.01, f"F_s jumps by {jump_s:.3g} mg at the joint"
+    assert abs(fs[k]) > 0.1, "the shear spring carries the rolling disc's static friction (about mg sin a / 3)"
+    # the ledger books the work the contact does, no more: kinetic + potential + stored +
+    # dissipated stays at its initial total (a restarted contact booked 0.017 m g R that was not done)
+    assert np.max(np.abs(residual)) < 1e-5, f"ledger residual {np.max(np.abs(residual)):.3g} m g R"
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_ledger_books_no_work_at_a_joint(kernel):
+    """An elastic, frictionless disc sliding over the slope/arc and arc/flat joints: the energy
+    ledger's residual stays at rounding level (no work is booked for a contact that moves on)."""
+    walls = slope_arc_flat(45.0, 6.0, 3.0, 20.0, BED)
+    alpha = math.radians(45.0)
+    down, normal = np.array([math.cos(alpha), -math.sin(alpha)]), np.array([math.sin(alpha), math.cos(alpha)])
+    start = walls[0].end - 1.0 * down + (R - 1e-5) * normal
+    sim = Simulation([Disc(R, ROCK, position=start)], walls, ContactModel(LinearElastic(), Frictionless()),
+                     kernel=kernel, track_energy=True)
+    sim.run(duration=1.2)
+    assert sim.bodies.position[0, 0] > walls[2].start[0] + 1.0, "the disc reached the flat"
+    e = sim.energy
+    scale = abs(e.initial_total) + e.kinetic_translation
+    assert abs(e.residual) < 1e-4 * scale, f"residual {e.residual:.3g} J of {scale:.3g} J"
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_disc_in_a_concave_corner_touches_both_walls(kernel):
+    """Two one-sided walls joined at the bottom of a V (a concave corner) are two surfaces: a disc
+    resting in the V is held by both (frictionless: each pushes m g / (2 cos 45 deg)), on the V's axis."""
+    left = Segment((-2.0, 2.0), (0.0, 0.0), BED, side="left", end_caps=(True, False))
+    right = Segment((0.0, 0.0), (2.0, 2.0), BED, side="left", end_caps=(False, True))
+    assert WallArrays.from_walls([left, right]).surface.tolist() == [0, 1]
+    disc = Disc(R, ROCK, position=(0.0, R * math.sqrt(2.0)))
+    sim = Simulation([disc], [left, right], ContactModel(HystereticCR(CR=0.5), Frictionless()), kernel=kernel)
+    sim.run(duration=0.3)
+    contacts = sim.contacts
+    assert sorted(contacts.wall.tolist()) == [0, 1]
+    m = ROCK.density * math.pi * R * R
+    assert contacts.normal_force.sum() * math.cos(math.radians(45.0)) == pytest.approx(m * G, rel=0.02)
+    assert abs(sim.bodies.position[0, 0]) < 1e-6
