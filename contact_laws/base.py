@@ -131,15 +131,19 @@ class NormalLaw(ContactLaw):
         """(V_f/V_i)**2 of one isolated normal impact, or None if the law has no closed form."""
         return None
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float, float]] | None:
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]] | None:
         """The law for one contact, in plain Python on floats, for the compiled engine; or None.
 
         Returns ``(function, (p0, p1))``: the engine compiles ``function`` with Numba and calls
-        ``function(p0, p1, U_n, dU_n, dU_n/dt, K_n, m_eff, dt, h)`` for every contact, where ``h``
-        is the law's single history value of the previous step (0 if it keeps none); it returns
-        ``(applied F_n [N], new h, stored energy [J])``.  It must compute exactly what
-        :meth:`normal_force` and :meth:`stored_energy` compute.  A law without a twin (the
-        default, and any law with more than one history field) runs through NumPy.
+        ``function(p0, p1, U_n, dU_n, dU_n/dt, K_n, m_eff, dt, h0, h1)`` for every contact, where
+        ``h0``, ``h1`` are the law's history values of the previous step, in the order of
+        ``history_fields`` (0 where it keeps fewer than two); it returns ``(applied F_n [N],
+        new h0, new h1, stored energy [J])``.  It must compute exactly what :meth:`normal_force`
+        and :meth:`stored_energy` compute; :func:`contact_laws.testing.check_contact_law` compares
+        the two on random batches.  The engine uses a twin only if the class that defines it also
+        defines (or inherits below it) the array methods, so a subclass that overrides
+        :meth:`normal_force` alone runs through NumPy.  A law without a twin (the default, and any
+        law with more than two history fields) runs through NumPy.
         """
         return None
 

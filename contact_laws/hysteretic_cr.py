@@ -10,7 +10,7 @@ from contact_laws.base import ContactBatch, History, NormalLaw, require_in_range
 
 
 class HystereticCR(NormalLaw):
-    r"""Incremental loading, secant unloading: the paper's rebound law (eqs 8-9, NOTES section 4).
+    r"""Incremental loading, secant unloading: the paper's rebound law (eqs 8-9, docs/paper-notes.md).
 
     .. math::
         dF_n = K_n \, dU_n \quad \text{if } dU_n \ge 0 \quad \text{(loading, eq 8)}
@@ -29,16 +29,21 @@ class HystereticCR(NormalLaw):
     resolve_turning_point : bool, default True.
         The step in which the overlap stops growing contains the force drop somewhere inside it;
         applying the drop a whole step early or late is a first-order error in the impulse, hence
-        in (V_f/V_i)^2.  When True, the law predicts from the approach rate whether the overlap
-        peaks within the coming step, at the fraction phi = m_eff dU_n/dt / (F_n dt), and applies
-        the time-weighted force phi F_load + (1 - phi) CR K_n U_n for that one step.  False gives
-        the plain eqs 8-9 for comparison.
+        in (V_f/V_i)^2 (at the default time step: +4 % at CR = 0.2, +19 % at CR = 0.05).  When
+        True, the law extrapolates the approach rate dU_n/dt with its change over the last step
+        (which includes every force on the bodies: gravity, the other contacts); if the rate is
+        predicted to reach zero within the coming step, at the fraction
+        phi = (dU_n/dt) / (-(change of dU_n/dt over the last step)), it applies the
+        time-weighted force phi F_load + (1 - phi) CR K_n U_n for that one step.  Everywhere else
+        the force is eqs 8-9 exactly, so a lasting contact (a grain resting on the bed) is not
+        blended towards the secant.  False gives the plain eqs 8-9 for comparison.
 
     History per contact: ``force`` (the loading-branch F_n [N] of the previous step, the
-    starting point of eq 8's increment).
+    starting point of eq 8's increment) and ``normal_rate`` (dU_n/dt [m/s] of the previous step,
+    for the turning-point prediction).
     """
 
-    history_fields = ("force",)
+    history_fields = ("force", "normal_rate")
 
     def __init__(self, CR: float = 0.5, resolve_turning_point: bool = True) -> None:
         self.CR = require_in_range("CR", CR, 0.0, 1.0, low_inclusive=False)
@@ -56,12 +61,14 @@ class HystereticCR(NormalLaw):
         force = np.where(loading, loaded, secant)
         applied = force
         if self.resolve_turning_point and self.CR < 1.0:
-            # velocity of approach left after one step under the loading force
-            kick = np.where(loading, loaded, 0.0) * batch.dt / batch.effective_mass
-            turns = loading & (batch.normal_rate > 0.0) & (kick > batch.normal_rate)
-            phi = np.where(turns, batch.normal_rate / np.where(turns, kick, 1.0), 1.0)
+            rate = batch.normal_rate
+            change = rate - history["normal_rate"]  # over the last step, from every force on the bodies
+            # the contact existed in the last step (a new one has no rate history) and the rate
+            # is predicted to cross zero within the coming step
+            turns = loading & (history["force"] > 0.0) & (rate > 0.0) & (rate + change < 0.0)
+            phi = np.where(turns, rate / np.where(turns, -change, 1.0), 1.0)
             applied = np.where(turns, phi * loaded + (1.0 - phi) * secant, force)
-        return applied, {"force": force}
+        return applied, {"force": force, "normal_rate": batch.normal_rate.copy()}
 
     def stored_energy(self, batch: ContactBatch, normal_force: np.ndarray, history: History) -> np.ndarray:
         # energy returned if unloaded now along the secant: CR K_n U^2 / 2
@@ -71,16 +78,17 @@ class HystereticCR(NormalLaw):
     def expected_energy_ratio(self) -> float:
         return self.CR
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float, float]]:
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]]:
         return hysteretic_cr_contact, (self.CR, float(self.resolve_turning_point))
 
 
 def hysteretic_cr_contact(CR: float, resolve_turning_point: float, overlap: float, overlap_increment: float,
                           normal_rate: float, kn: float, effective_mass: float, dt: float,
-                          force_before: float) -> tuple[float, float, float]:
+                          force_before: float, rate_before: float) -> tuple[float, float, float, float]:
     """One contact of :meth:`HystereticCR.normal_force`, for the compiled engine (same equations).
 
-    Returns (applied F_n [N], the history ``force`` [N], stored energy [J]).
+    Returns (applied F_n [N], the history ``force`` [N], the history ``normal_rate`` [m/s],
+    stored energy [J]).
     """
     overlap = max(overlap, 0.0)
     secant = CR * kn * overlap  # eq 9
@@ -88,9 +96,9 @@ def hysteretic_cr_contact(CR: float, resolve_turning_point: float, overlap: floa
     loaded = max(force_before + kn * overlap_increment, secant)  # eq 8
     force = loaded if loading else secant
     applied = force
-    if resolve_turning_point != 0.0 and CR < 1.0 and loading and normal_rate > 0.0:
-        kick = loaded * dt / effective_mass
-        if kick > normal_rate:
-            phi = normal_rate / kick
+    if resolve_turning_point != 0.0 and CR < 1.0 and loading and force_before > 0.0 and normal_rate > 0.0:
+        change = normal_rate - rate_before
+        if normal_rate + change < 0.0:
+            phi = normal_rate / -change
             applied = phi * loaded + (1.0 - phi) * secant
-    return applied, force, 0.5 * CR * kn * overlap * overlap
+    return applied, force, normal_rate, 0.5 * CR * kn * overlap * overlap

@@ -37,7 +37,9 @@ def _mixed_scene(kernel: str, particle_model: ContactModel, wall_model: ContactM
 
 
 # scene -> (builder, steps): long enough for tens of particle and wall contacts, short enough
-# that rounding differences have not grown past 1e-10 m (measured: 1e-12 m at these step counts)
+# that rounding differences have not grown past 1e-10 m (measured: 1e-12 m at these step counts).
+# The hysteretic scene is chaotic: measured, the kernels agree bitwise for 1100 steps, within
+# 1e-13 m at 1700, and a contact's loading/unloading decision flips near step 1900 (4e-7 m at 2000).
 SCENES = {
     "column, dashpot + Coulomb, ledger": (
         lambda kernel: column_collapse(12, 12, track_energy=True, kernel=kernel), 1200),
@@ -45,7 +47,7 @@ SCENES = {
         lambda kernel: column_collapse(10, 10, integrator=VelocityVerlet(), kernel=kernel), 1200),
     "mixed bodies, hysteretic CR + Walton-Braun walls": (lambda kernel: _mixed_scene(
         kernel, ContactModel(HystereticCR(CR=0.3), Coulomb()), ContactModel(WaltonBraun(CR=0.6), Coulomb(Rs=50.0)),
-        damping=CundallLocalDamping(0.1)), 2100),
+        damping=CundallLocalDamping(0.1)), 1700),
     "mixed bodies, elastic frictionless": (lambda kernel: _mixed_scene(
         kernel, ContactModel(LinearElastic(), Frictionless()), ContactModel(LinearElastic(), Frictionless())), 2100),
 }
@@ -114,14 +116,20 @@ def test_normal_twins_compute_what_the_array_laws_compute(overlap, increment, ra
         else:
             history_value = history
         arrays = {field: np.array([history_value])} if field else {}
+        second = 0.0
+        if len(law.history_fields) > 1:  # the hysteretic law's rate of the last step
+            second = rate - increment * 1e4
+            arrays[law.history_fields[1]] = np.array([second])
         force, new = law.normal_force(batch, arrays)
         stored = law.stored_energy(batch, force, new)
         twin, params = law.scalar_twin()
-        f, h, e = twin(*params, overlap, increment, rate, kn, mass, 1e-5, history_value if field else 0.0)
+        f, h, h2, e = twin(*params, overlap, increment, rate, kn, mass, 1e-5, history_value if field else 0.0, second)
         assert f == pytest.approx(float(force[0]), rel=1e-12, abs=1e-9), law
         assert e == pytest.approx(float(stored[0]), rel=1e-12, abs=1e-12), law
         if field:
             assert h == pytest.approx(float(new[field][0]), rel=1e-12, abs=1e-15), law
+        if len(law.history_fields) > 1:
+            assert h2 == pytest.approx(float(new[law.history_fields[1]][0]), rel=1e-12, abs=1e-15), law
 
 
 @given(increment=st.floats(-1e-3, 1e-3), ks=st.floats(1e5, 1e9), tan=st.floats(0.0, 2.0),

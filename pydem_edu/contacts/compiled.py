@@ -10,7 +10,7 @@ moment to its bodies as it goes.  It is selected with ``Simulation(kernel="compi
 checks that both paths give the same trajectories and the same energy ledger.
 
 History layout: the engine stacks a contact set's history fields into one (n_fields, n_candidates)
-array in the order of ``_ContactSet.history.fields``: the normal law's field (if it keeps one),
+array in the order of ``_ContactSet.history.fields``: the normal law's fields (up to two),
 the tangential law's field (if any), the engine's ``overlap``, then, with the energy ledger, the
 applied normal and shear forces and the stored normal and shear energies.
 """
@@ -50,21 +50,21 @@ def law_codes(normal_law: object, tangential_law: object) -> tuple[int, tuple[fl
         return None
     if normal[0] not in NORMAL_TWINS or tangential[0] not in TANGENTIAL_TWINS:
         return None  # a third-party twin: the loop has no branch for it
-    if len(normal_law.history_fields) > 1 or len(tangential_law.history_fields) > 1:
+    if len(normal_law.history_fields) > 2 or len(tangential_law.history_fields) > 1:
         return None
     p0, p1 = (float(v) for v in normal[1])
     return NORMAL_TWINS.index(normal[0]), (p0, p1), TANGENTIAL_TWINS.index(tangential[0]), float(tangential[1][0])
 
 
 @njit(cache=True)
-def _normal(code, p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h):
+def _normal(code, p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h0, h1):
     if code == 0:
-        return _linear_elastic(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+        return _linear_elastic(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h0, h1)
     if code == 1:
-        return _hysteretic_cr(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+        return _hysteretic_cr(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h0, h1)
     if code == 2:
-        return _walton_braun(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
-    return _linear_dashpot(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h)
+        return _walton_braun(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h0, h1)
+    return _linear_dashpot(p0, p1, overlap, overlap_increment, normal_rate, kn, effective_mass, dt, h0, h1)
 
 
 @njit(cache=True)
@@ -297,9 +297,11 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
         normal_rate = -(v_x * n_x + v_y * n_y)
         shear_increment = (n_x * v_y - n_y * v_x) * increment_dt
         h_normal = history[0, row] if normal_fields else 0.0
+        h_normal_2 = history[1, row] if normal_fields > 1 else 0.0
         h_tangential = history[normal_fields, row] if tangential_fields else 0.0
-        f_n, h_normal, stored_n = _normal(normal_code, normal_p0, normal_p1, u, overlap_increment, normal_rate,
-                                          kn[row], effective_mass[row], dt, h_normal)
+        f_n, h_normal, h_normal_2, stored_n = _normal(normal_code, normal_p0, normal_p1, u, overlap_increment,
+                                                      normal_rate, kn[row], effective_mass[row], dt, h_normal,
+                                                      h_normal_2)
         f_s, h_tangential, stored_s = _tangential(tangential_code, tangential_p0, shear_increment, ks[row],
                                                   tan_friction[row], f_n, h_tangential)
         ratio = u / smaller_radius[row]
@@ -308,6 +310,8 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             worst = k
         if normal_fields:
             new_history[0, row] = h_normal
+        if normal_fields > 1:
+            new_history[1, row] = h_normal_2
         if tangential_fields:
             new_history[normal_fields, row] = h_tangential
         new_history[i_overlap, row] = u
