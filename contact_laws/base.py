@@ -131,6 +131,15 @@ class NormalLaw(ContactLaw):
         """(V_f/V_i)**2 of one isolated normal impact, or None if the law has no closed form."""
         return None
 
+    def rest_stiffness_fraction(self) -> float:
+        """Smallest F_n / (K_n U_n) at which the law can hold a contact at rest, in (0, 1].
+
+        1 for a linear spring; CR for eqs 8-9, whose unloading branch is the secant CR K_n U_n, so
+        that a grain resting after an impact sinks up to m g / (CR K_n).  The pre-flight check
+        bounds the self-weight overlap with it.
+        """
+        return 1.0
+
     def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]] | None:
         """The law for one contact, in plain Python on floats, for the compiled engine; or None.
 

@@ -78,6 +78,10 @@ class HystereticCR(NormalLaw):
     def expected_energy_ratio(self) -> float:
         return self.CR
 
+    def rest_stiffness_fraction(self) -> float:
+        # a contact can rest on the secant of eq 9: U = F_n / (CR K_n)
+        return self.CR
+
     def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]]:
         return hysteretic_cr_contact, (self.CR, float(self.resolve_turning_point))
 

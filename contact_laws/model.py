@@ -58,6 +58,9 @@ class ContactModel:
     def stiffness_factor(self) -> float:
         return self.normal.stiffness_factor()
 
+    def rest_stiffness_fraction(self) -> float:
+        return self.normal.rest_stiffness_fraction()
+
     def forces(self, batch: ContactBatch, history: History) -> tuple[np.ndarray, np.ndarray, History]:
         """(F_n, F_s, new history) for a batch; ``history`` holds the namespaced arrays."""
         normal_history = {f: history[f"normal.{f}"] for f in self.normal.history_fields}

@@ -415,6 +415,7 @@ class Simulation:
             self._wall_arrays.kn, self._wall_arrays.ks,
             self.particle_model.stiffness_factor(), self.wall_model.stiffness_factor(),
             float(np.hypot(*self.gravity)), len(self.bonds) > 0,
+            self.particle_model.rest_stiffness_fraction(), self.wall_model.rest_stiffness_fraction(),
         )
 
     # ------------------------------------------------------------------ geometry

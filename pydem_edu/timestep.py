@@ -10,9 +10,12 @@ automatic time step is ``safety`` times the smallest of these limits over the ki
 present (particle-particle, particle-wall, bonds).
 
 A contact lasts about T = pi sqrt(m_eff / K_n).  The pre-flight check reports dt/T and the
-self-weight overlap m g / K_n of the heaviest body on the softest contact, relative to its
-radius: a stiffness so low that a body sinks into its support by a sizeable fraction of its
-radius (the printed Table 1 values: about 40 radii) makes the rigid-grain model meaningless.
+self-weight overlap m g / (f_rest K_n) of the heaviest body on the softest contact, relative to
+its radius, with f_rest the law's :meth:`~contact_laws.base.NormalLaw.rest_stiffness_fraction`
+(CR for eqs 8-9: a grain resting on the secant sinks 1/CR times deeper).  A stiffness so low that
+a body sinks into its support by a sizeable fraction of its radius (the printed Table 1 values:
+tens of radii; docs/paper-notes.md, stiffness) makes the rigid-grain model meaningless;
+:func:`minimum_stiffness` gives the smallest workable one.
 """
 
 from __future__ import annotations
@@ -67,8 +70,14 @@ def analyse(
     wall_factor: float,
     gravity: float,
     has_bonds: bool,
+    particle_rest_fraction: float = 1.0,
+    wall_rest_fraction: float = 1.0,
 ) -> TimeStepReport:
-    """Stability limit, contact period and self-weight overlap for a set-up."""
+    """Stability limit, contact period and self-weight overlap for a set-up.
+
+    ``particle_rest_fraction``, ``wall_rest_fraction``: the models' smallest F_n / (K_n U_n) at rest
+    (1 for a linear spring, CR for eqs 8-9).
+    """
     mobile = ~fixed
     if not np.any(mobile):
         return TimeStepReport(np.inf, np.inf, 0.0, 0.0)
@@ -87,9 +96,9 @@ def analyse(
     # heaviest body on the softest support it can have
     heaviest = int(np.argmax(np.where(mobile, mass, -np.inf)))
     radius = float(disc_radius[disc_body == heaviest].min())
-    soft = [float(series_stiffness(disc_kn.min(), disc_kn.min()))]
+    soft = [particle_rest_fraction * float(series_stiffness(disc_kn.min(), disc_kn.min()))]
     if wall_kn.size:
-        soft.append(float(series_stiffness(disc_kn.min(), wall_kn.min())))
+        soft.append(wall_rest_fraction * float(series_stiffness(disc_kn.min(), wall_kn.min())))
     overlap = float(mass[heaviest]) * abs(gravity) / min(soft)
     return TimeStepReport(
         stability_limit=2.0 / float(max(omegas)),
@@ -97,6 +106,14 @@ def analyse(
         self_weight_overlap=overlap,
         self_weight_overlap_ratio=overlap / radius,
     )
+
+
+def minimum_stiffness(mass: float, radius: float, gravity: float, max_overlap_ratio: float,
+                      rest_fraction: float = 1.0) -> float:
+    """Smallest k_n [N/m] of two equal materials in series (K = k_n / 2, eq 1) for which a body of
+    ``mass`` [kg] resting on a contact sinks at most ``max_overlap_ratio`` x ``radius`` [m]:
+    m g / (f_rest k_n / 2) <= ratio x r."""
+    return 2.0 * mass * abs(gravity) / (rest_fraction * max_overlap_ratio * radius)
 
 
 def check(report: TimeStepReport, dt: float, max_overlap_ratio: float) -> None:
@@ -111,6 +128,6 @@ def check(report: TimeStepReport, dt: float, max_overlap_ratio: float) -> None:
             "stiffness too low for rigid grains: a body would sink "
             f"{report.self_weight_overlap:.4g} m = {report.self_weight_overlap_ratio:.3g} radii into its support "
             "under its own weight "
-            f"(allowed: {max_overlap_ratio:.3g} radii, max_self_weight_overlap).  Raise kn (NOTES section 1: the "
-            "printed Table 1 particle stiffness 1.5e3 N/m is unusable; the default is 1.5e8 N/m)"
+            f"(allowed: {max_overlap_ratio:.3g} radii, max_self_weight_overlap).  Raise kn (docs/paper-notes.md, "
+            "stiffness: the printed Table 1 particle stiffness 1.5e3 N/m is unusable; the default is 1.5e8 N/m)"
         )
