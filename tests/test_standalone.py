@@ -88,6 +88,7 @@ def test_citations_of_the_paper_notes_name_one_of_its_sections():
         if text is None:
             continue
         flat = " ".join(re.sub(r"\n\s*#?\s*", " ", text).split())  # docstrings and comments wrap lines
+        flat = re.sub(r"""(["'])\s+\1""", "", flat)  # so do string literals joined across lines: "a, " "b"
         for match in CITATION.finditer(flat):
             cited = match.group(1).lower()
             if not any(cited.startswith(name) for name in names):
