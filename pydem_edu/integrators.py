@@ -48,6 +48,13 @@ class Integrator(ABC):
     def _step_impl(self, state: BodyArrays, compute_forces: ForceFunction, dt: float) -> None:
         """Advance the state by one step (see the module docstring)."""
 
+    def reset(self) -> None:
+        """Forget whatever the scheme carries from one step to the next (none here).
+
+        The simulation calls it after changing the system between steps (walls removed, bodies
+        scaled, friction switched), so the next step starts from the new system's forces.
+        """
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
@@ -107,6 +114,7 @@ class VelocityVerlet(Integrator):
         state.angular_velocity += 0.5 * dt * self._angular_acceleration
 
     def reset(self) -> None:
-        """Forget the cached accelerations (call after changing the state by hand)."""
+        """Forget the cached accelerations a^n: they belong to the system before a change (other
+        walls, masses or friction), so the next step evaluates the forces again first."""
         self._acceleration = None
         self._angular_acceleration = None

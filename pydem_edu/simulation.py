@@ -195,11 +195,7 @@ class Simulation:
             if not isinstance(model, ContactModel):
                 raise TypeError(f"{name} must be a ContactModel, got {model!r}")
         self.integrator = integrator or Leapfrog()
-        if not isinstance(self.integrator, Integrator):
-            raise TypeError(f"integrator must be an Integrator (Leapfrog(), VelocityVerlet()), got {self.integrator!r}")
         self.damping = damping or NoDamping()
-        if not isinstance(self.damping, Damping):
-            raise TypeError(f"damping must be a Damping (NoDamping(), CundallLocalDamping(chi)), got {self.damping!r}")
         self.gravity = require_vector("gravity", gravity)
         self.track_energy = bool(track_energy)
         self.max_overlap_fraction = require_in_range("max_overlap_fraction", max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
@@ -249,6 +245,31 @@ class Simulation:
         self._check_initial_overlaps(initial_overlap_tolerance)
 
     # ------------------------------------------------------------------ public API
+    @property
+    def integrator(self) -> Integrator:
+        """The time integrator; assigning another one (between stages) is checked as at construction."""
+        return self._integrator
+
+    @integrator.setter
+    def integrator(self, integrator: Integrator) -> None:
+        if not isinstance(integrator, Integrator):
+            raise TypeError(f"integrator must be an Integrator (Leapfrog(), VelocityVerlet()), got {integrator!r}")
+        self._integrator = integrator
+        integrator.reset()
+
+    @property
+    def damping(self) -> Damping:
+        """The damping of the equations of motion; assigning another one is checked as at construction."""
+        return self._damping
+
+    @damping.setter
+    def damping(self, damping: Damping) -> None:
+        if not isinstance(damping, Damping):
+            raise TypeError(f"damping must be a Damping (NoDamping(), CundallLocalDamping(chi)), got {damping!r}")
+        self._damping = damping
+        if hasattr(self, "_integrator"):
+            self._integrator.reset()  # cached accelerations were damped the old way
+
     @property
     def contacts(self) -> ContactArrays:
         """Contacts in force at the last force evaluation (particle pairs, then wall contacts)."""
@@ -361,6 +382,7 @@ class Simulation:
         self._wall_arrays.tan_friction = tan_friction
         self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
         self._rebuild(self._disc_positions())
+        self.integrator.reset()
 
     def scale_bodies(self, factor: float) -> None:
         """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion).
@@ -387,6 +409,7 @@ class Simulation:
         timestep.check(report, self.dt, self.max_self_weight_overlap)
         self.preflight_report = report
         self._rebuild(self._disc_positions())
+        self.integrator.reset()
 
     def set_friction(self, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
         """Override the friction angles [deg] of every disc (phi_m) and/or every wall (delta).
@@ -401,6 +424,7 @@ class Simulation:
             angle = require_in_range("wall_deg", wall_deg, 0.0, 90.0, high_inclusive=False)
             self._wall_arrays.tan_friction[:] = math.tan(math.radians(angle))
         self._rebuild(self._disc_positions())
+        self.integrator.reset()
 
     def __repr__(self) -> str:
         return (
