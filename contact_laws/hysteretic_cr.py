@@ -10,7 +10,7 @@ from contact_laws.base import ContactBatch, History, NormalLaw, require_in_range
 
 
 class HystereticCR(NormalLaw):
-    r"""Incremental loading, secant unloading: the paper's rebound law (eqs 8-9, docs/paper-notes.md).
+    r"""Incremental loading, secant unloading: the paper's rebound law (eqs 8-9; docs/paper-notes.md, rebound law).
 
     .. math::
         dF_n = K_n \, dU_n \quad \text{if } dU_n \ge 0 \quad \text{(loading, eq 8)}

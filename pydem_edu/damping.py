@@ -43,7 +43,7 @@ class CundallLocalDamping(Damping):
     for k = x, y, and likewise M - chi |M| sign(omega) = I d(omega)/dt.  It acts on the
     resultant force including gravity, so even in free flight a body is slowed: a falling disc
     accelerates at g (1 - chi).  In a single elastic impact without gravity it gives
-    (V_f/V_i)^2 = (1 - chi) / (1 + chi) (NOTES section 5).
+    (V_f/V_i)^2 = (1 - chi) / (1 + chi) (docs/paper-notes.md, cundall damping).
 
     Parameters
     ----------

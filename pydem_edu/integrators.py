@@ -54,6 +54,7 @@ class Integrator(ABC):
         The simulation calls it after changing the system between steps (walls removed, bodies
         scaled, friction switched), so the next step starts from the new system's forces.
         """
+        return None
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
