@@ -185,6 +185,33 @@ class TangentialLaw(ContactLaw):
         return None
 
 
+def _defining_class(law_class: type, method: str) -> type:
+    return next(klass for klass in law_class.__mro__ if method in vars(klass))
+
+
+def own_scalar_twin(law: NormalLaw | TangentialLaw) -> tuple[Callable[..., tuple], tuple] | None:
+    """``law.scalar_twin()``, or None if it is out of date: if the class that defines the twin is
+    not at least as derived as every class defining the law's array methods (a subclass that
+    overrides ``normal_force`` but inherits its parent's twin would run the parent's equation in
+    the compiled engine).  The engine uses only the twins this returns."""
+    array_methods = ("normal_force", "stored_energy") if isinstance(law, NormalLaw) else (
+        "shear_force", "stored_energy", "shear_limit")
+    klass = type(law)
+    twin_owner = _defining_class(klass, "scalar_twin")
+    if any(not issubclass(twin_owner, _defining_class(klass, method)) for method in array_methods):
+        return None
+    return law.scalar_twin()
+
+
+def stale_twin_reason(law: NormalLaw | TangentialLaw) -> str | None:
+    """Why ``law``'s inherited twin is not used (for messages), or None if it is its own or absent."""
+    if law.scalar_twin() is None or own_scalar_twin(law) is not None:
+        return None
+    owner = _defining_class(type(law), "scalar_twin").__name__
+    return (f"{type(law).__name__} overrides its array methods but inherits scalar_twin() from {owner}, "
+            f"which computes {owner}'s equation")
+
+
 def require_in_range(
     name: str,
     value: float,

@@ -3,6 +3,9 @@
 Like scikit-learn's ``check_estimator``, it lets the author of a new law (in this package or a
 third-party one) check it against the physics the engine relies on:
 
+Every law
+  * its compiled twin (if :meth:`scalar_twin` gives one of the law's own class) computes what the
+    array methods compute, on random batches: force, history and stored energy to 1e-9;
 Normal laws
   * shapes: one finite force per contact, history arrays of the declared names and length;
   * batch independence: a batch gives the same forces as its contacts one at a time;
@@ -23,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from contact_laws.base import ContactBatch, NormalLaw, TangentialLaw
+from contact_laws.base import ContactBatch, NormalLaw, TangentialLaw, own_scalar_twin, stale_twin_reason
 
 
 def _batch(rng: np.random.Generator, n: int, dt: float = 1e-4) -> ContactBatch:
@@ -67,11 +70,71 @@ def _check_shapes_and_independence(law, rng, failures, call) -> None:
             break
 
 
+def _random_history(law, rng: np.random.Generator, batch: ContactBatch) -> dict[str, np.ndarray]:
+    """History values of the right kind for random contacts: forces [N], rates [m/s], overlaps [m]."""
+    n = len(batch)
+    history = {}
+    for name in law.history_fields:
+        if "force" in name:
+            history[name] = np.abs(rng.normal(0.0, 1.0, n)) * batch.kn * 1e-4
+        elif "rate" in name:
+            history[name] = batch.normal_rate + rng.normal(0.0, 1.0, n)
+        else:  # an overlap-like length, e.g. U_max >= U_n
+            history[name] = np.maximum(batch.overlap, 0.0) + np.abs(rng.normal(0.0, 1e-4, n))
+    return history
+
+
+def _check_twin(law, rng: np.random.Generator, failures: list[str], measured: dict) -> None:
+    """The law's own compiled twin against its array methods, contact by contact."""
+    stale = stale_twin_reason(law)
+    if stale:
+        measured["compiled_twin"] = f"not used: {stale}; the engine runs the law through NumPy"
+        return
+    twin = own_scalar_twin(law)
+    if twin is None:
+        measured["compiled_twin"] = None
+        return
+    function, params = twin
+    batch = _batch(rng, 64)
+    history = _random_history(law, rng, batch)
+    fields = law.history_fields
+    worst = 0.0
+    for k in range(len(batch)):
+        old = [float(history[f][k]) for f in fields]
+        if isinstance(law, NormalLaw):
+            force, new = law.normal_force(_subset(batch, k), {f: history[f][k:k + 1].copy() for f in fields})
+            stored = law.stored_energy(_subset(batch, k), force, new)
+            h = [*old, 0.0, 0.0][:2]
+            result = function(*params, batch.overlap[k], batch.overlap_increment[k], batch.normal_rate[k],
+                              batch.kn[k], batch.effective_mass[k], batch.dt, h[0], h[1])
+            twin_force, twin_history, twin_stored = result[0], result[1:1 + len(fields)], result[-1]
+        else:
+            normal_force = np.full(1, 1e3)
+            force, new = law.shear_force(_subset(batch, k), normal_force, {f: history[f][k:k + 1].copy() for f in fields})
+            stored = law.stored_energy(_subset(batch, k), force, new)
+            result = function(*params, batch.shear_increment[k], batch.ks[k], batch.tan_friction[k], 1e3,
+                              old[0] if fields else 0.0)
+            twin_force, twin_history, twin_stored = result[0], result[1:1 + len(fields)], result[2]
+        pairs = [(twin_force, float(force[0])), (twin_stored, float(stored[0]))]
+        pairs += [(t, float(new[f][0])) for t, f in zip(twin_history, fields, strict=True)]
+        for got, want in pairs:
+            error = abs(got - want) / max(abs(want), 1e-12)
+            worst = max(worst, error)
+            if error > 1e-9:
+                failures.append(f"compiled twin {function.__name__} disagrees with the array methods at contact {k}: "
+                                f"{got!r} against {want!r}")
+                measured["twin_worst_relative_error"] = error
+                return
+    measured["twin_worst_relative_error"] = worst
+
+
 def check_contact_law(law: NormalLaw | TangentialLaw, tolerance: float = 0.03, seed: int = 0) -> dict[str, object]:
     """Run the property suite (module docstring) on ``law``; AssertionError lists the failures."""
     rng = np.random.default_rng(seed)
     failures: list[str] = []
     measured: dict[str, object] = {"law": repr(law)}
+    if isinstance(law, NormalLaw | TangentialLaw):
+        _check_twin(law, rng, failures, measured)
     if isinstance(law, NormalLaw):
         _check_shapes_and_independence(law, rng, failures, law.normal_force)
         from pydem_edu.measure.impacts import normal_impact  # the engine, as a user would run it

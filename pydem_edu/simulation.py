@@ -20,13 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contact_laws.base import ContactBatch, series_stiffness
+from contact_laws.base import ContactBatch, series_stiffness, stale_twin_reason
 from contact_laws.bond import Bond, BondBatch
 from contact_laws.coulomb import Coulomb
 from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
 from pydem_edu import timestep
 from pydem_edu.bodies.base import Body
+from pydem_edu.contacts import compiled as _compiled  # Numba, a required dependency
 from pydem_edu.contacts import narrow_phase
 from pydem_edu.contacts.history import PairHistory, is_ascending
 from pydem_edu.contacts.narrow_phase import ContactGeometry
@@ -40,11 +41,6 @@ from pydem_edu.recorders import Recorder
 from pydem_edu.state import BodyArrays, assemble
 from pydem_edu.validation import require_in_range, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
-
-try:  # the compiled contact kernel needs Numba; without it every simulation runs through NumPy
-    from pydem_edu.contacts import compiled as _compiled
-except ImportError as _error:  # pragma: no cover
-    _compiled, _COMPILED_IMPORT_ERROR = None, _error
 
 #: engine-kept history of every contact (beside the laws' own fields): the overlap of the last
 #: step (for dU_n), and, for the energy ledger, the applied forces and stored energies
@@ -157,7 +153,8 @@ class Simulation:
         NumPy passes), ``"compiled"`` (one Numba-compiled loop over the contacts with the laws'
         one-contact twins, :mod:`pydem_edu.contacts.compiled`; same results to rounding, several
         times faster), or ``"auto"`` (default: compiled when every law of both models has a
-        twin, else NumPy).  The chosen one is ``sim.kernel``.
+        twin of its own class, :func:`contact_laws.base.own_scalar_twin`, else NumPy).  The chosen
+        one is ``sim.kernel``.
     """
 
     def __init__(
@@ -565,17 +562,15 @@ class Simulation:
             raise ValueError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
         if kernel == "numpy":
             return "numpy"
-        if _compiled is None:  # numba missing or broken
-            if kernel == "compiled":
-                raise ImportError(f"kernel='compiled' needs Numba ({_COMPILED_IMPORT_ERROR}); use kernel='numpy'")
-            return "numpy"
         codes = {}
         for name, model in (("particle_model", self.particle_model), ("wall_model", self.wall_model)):
             codes[name] = _compiled.law_codes(model.normal, model.tangential)
             if codes[name] is None and kernel == "compiled":
+                stale = stale_twin_reason(model.normal) or stale_twin_reason(model.tangential)
+                why = stale if stale else "scalar_twin() returns None"
                 raise ValueError(
                     f"kernel='compiled': {name} = {model!r} has a law without a compiled twin "
-                    "(scalar_twin() returns None); use kernel='numpy' or 'auto'")
+                    f"({why}); use kernel='numpy' or 'auto'")
         if any(c is None for c in codes.values()):
             return "numpy"
         self._law_codes = codes

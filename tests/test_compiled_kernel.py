@@ -174,3 +174,45 @@ def test_wall_distance_twin_matches_wall_arrays(x, y, profile):
         assert d == pytest.approx(distance[k], abs=1e-12), (k, x, y)
         if abs(distance[k]) > 1e-9:
             assert (n_x, n_y) == pytest.approx(tuple(normal[k]), abs=1e-9), (k, x, y)
+
+
+class _Stiffer(LinearElastic):
+    """A user's law: F = 2 K_n U, overriding the array methods only (the twin is LinearElastic's)."""
+
+    def normal_force(self, batch, history):
+        return 2.0 * batch.kn * np.maximum(batch.overlap, 0.0), history
+
+    def stored_energy(self, batch, normal_force, history):
+        return 0.25 * normal_force**2 / batch.kn
+
+
+def test_an_inherited_twin_is_not_used_for_a_law_that_overrides_its_equation():
+    """kernel='auto' must run _Stiffer's own equation (through NumPy), not its parent's twin: the
+    disc bounces off the floor as with kernel='numpy' (before: the compiled loop ran F = K_n U)."""
+    runs = {}
+    for kernel in ("auto", "numpy"):
+        sim = column_collapse(3, 3, model=ContactModel(_Stiffer(), Coulomb()), kernel=kernel)
+        sim.run(steps=400)
+        runs[kernel] = sim
+    assert runs["auto"].kernel == "numpy"
+    np.testing.assert_array_equal(runs["auto"].bodies.position, runs["numpy"].bodies.position)
+    with pytest.raises(ValueError, match=r"_Stiffer overrides its array methods but inherits scalar_twin\(\) from "
+                                         r"LinearElastic"):
+        column_collapse(3, 3, model=ContactModel(_Stiffer(), Coulomb()), kernel="compiled")
+
+
+def test_check_contact_law_compares_a_twin_with_the_array_methods():
+    """A law that declares its own twin but whose twin computes another equation is caught."""
+    from contact_laws.linear_elastic import linear_elastic_contact
+    from contact_laws.testing import check_contact_law
+
+    class WrongTwin(_Stiffer):
+        def scalar_twin(self):
+            return linear_elastic_contact, (0.0, 0.0)
+
+    with pytest.raises(AssertionError, match="compiled twin linear_elastic_contact disagrees with the array methods"):
+        check_contact_law(WrongTwin())
+    measured = check_contact_law(_Stiffer())  # its inherited twin is not used: reported, not a failure
+    assert "not used" in measured["compiled_twin"]
+    assert check_contact_law(HystereticCR(CR=0.3))["twin_worst_relative_error"] < 1e-12
+    assert check_contact_law(Coulomb(Rs=10.0))["twin_worst_relative_error"] < 1e-12

@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from contact_laws.base import own_scalar_twin
 from contact_laws.coulomb import coulomb_contact
 from contact_laws.frictionless import frictionless_contact
 from contact_laws.hysteretic_cr import hysteretic_cr_contact
@@ -43,9 +44,10 @@ _coulomb = njit(cache=True, inline="always")(coulomb_contact)
 
 
 def law_codes(normal_law: object, tangential_law: object) -> tuple[int, tuple[float, float], int, float] | None:
-    """(normal code, its two parameters, tangential code, its parameter), or None without twins."""
-    normal = normal_law.scalar_twin()
-    tangential = tangential_law.scalar_twin()
+    """(normal code, its two parameters, tangential code, its parameter), or None without twins
+    (or with a twin the law's own class did not define: :func:`contact_laws.base.own_scalar_twin`)."""
+    normal = own_scalar_twin(normal_law)
+    tangential = own_scalar_twin(tangential_law)
     if normal is None or tangential is None:
         return None
     if normal[0] not in NORMAL_TWINS or tangential[0] not in TANGENTIAL_TWINS:
