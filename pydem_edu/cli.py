@@ -6,17 +6,28 @@ experiment exp87, exp97, exp117), ``scenario`` (print a preset as an editable TO
 material, or the calibration of phi_m), ``section4`` (the repose tests and the three chutes
 beside the paper), ``sweep`` and ``sweep-report`` (parameter studies, locally or on a Dask
 cluster), ``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
+
+A mistake in the input (a missing, unreadable or malformed file, a bad value, an unknown name, an
+existing file given as an output directory) is one line on stderr naming it, exit status 2; a run
+that fails (a SimulationError, a failed model or sweep run) is one line too, saying where its
+records are, exit status 1.  Anything else is a bug and shows its traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from pydem_edu.errors import PydemError, SimulationError, UnknownNameError
+
+#: the contact kernels of ``Simulation(kernel=...)``
+KERNELS = ("auto", "numpy", "compiled")
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -69,18 +80,43 @@ def _demo(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from pydem_edu.benchmarks.throughput import run
 
-    sizes = [int(s) for s in args.sizes.split(",")]
+    try:
+        sizes = [int(s) for s in args.sizes.split(",")]
+    except ValueError:
+        raise ValueError(f"--sizes {args.sizes!r} must be column sides separated by commas, e.g. 30,60,120") from None
+    if min(sizes) < 1:
+        raise ValueError(f"--sizes {args.sizes!r}: every column side must be >= 1")
+    kernels = tuple(args.kernel.split(","))
+    for kernel in kernels:
+        if kernel not in KERNELS:
+            raise UnknownNameError(f"--kernel {kernel!r} is not a contact kernel; allowed: {', '.join(KERNELS)}")
+    for name, value in (("--steps", args.steps), ("--repeats", args.repeats)):
+        if value < 1:
+            raise ValueError(f"{name} {value} must be >= 1")
     run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
-        track_energy=args.track_energy, kernels=tuple(args.kernel.split(",")))
+        track_energy=args.track_energy, kernels=kernels)
     return 0
 
 
-def _load_scenario(name: str, quick: bool):
+def _load_scenario(name: str, quick: bool, chute: bool = False):
+    """The section 3 scenario ``name`` (a preset or a .toml file); ``chute``: the command also runs exp87 ..."""
     from pydem_edu.scenarios.avalanche import QUICK, AvalancheScenario
+    from pydem_edu.scenarios.banton2009 import TABLE2
+    from pydem_edu.scenarios.chute import EXPERIMENTS
 
     if name.endswith(".toml"):
         scenario = AvalancheScenario.from_toml(name)
         return scenario.replace(**QUICK) if quick else scenario
+    if name in EXPERIMENTS and not chute:
+        raise ValueError(f"{name} is a section 4 chute experiment: it has no scenario file (run it with "
+                         f"`pydem-edu run {name} --out DIR`)")
+    if name not in TABLE2:
+        known = [*TABLE2, *EXPERIMENTS] if chute else list(TABLE2)
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        chutes = f"; chute experiments: {', '.join(EXPERIMENTS)}" if chute else ""
+        raise UnknownNameError(f"unknown scenario {name!r}.{hint} Valid presets: {', '.join(TABLE2)}{chutes}; "
+                               "or a scenario file (.toml)")
     return AvalancheScenario.from_preset(name, quick=quick)
 
 
@@ -106,14 +142,14 @@ def _run_chute(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from pydem_edu.io import prepare_output_directory
+    from pydem_edu.io.files import prepare_output_directory, require_directory_path
     from pydem_edu.runs.avalanche import run_avalanche
     from pydem_edu.scenarios.chute import EXPERIMENTS
 
     if args.scenario in EXPERIMENTS:
         return _run_chute(args)
-    scenario = _load_scenario(args.scenario, args.quick)
-    out = Path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
+    scenario = _load_scenario(args.scenario, args.quick, chute=True)
+    out = require_directory_path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
     metrics = run_avalanche(scenario, out, cache_dir=args.cache, progress=True, vtk=not args.no_vtk,
                             animation=not args.no_animation, resume=args.resume)
     ours, paper = metrics["ours"], metrics["paper"] or {}
@@ -137,8 +173,16 @@ def _table2(args: argparse.Namespace) -> int:
     from pydem_edu.runs.table2 import run_table2
 
     models = None if args.models is None else [m if m.startswith("model") else f"model{m}" for m in args.models.split(",")]
-    run_table2(Path(args.out), models=models, quick=args.quick, workers=args.workers, overwrite=args.overwrite,
-               runs_dir=Path(args.runs_dir) if args.runs_dir else None, cache_dir=args.cache, reuse=args.reuse)
+    results = run_table2(Path(args.out), models=models, quick=args.quick, workers=args.workers,
+                         overwrite=args.overwrite, runs_dir=Path(args.runs_dir) if args.runs_dir else None,
+                         cache_dir=args.cache, reuse=args.reuse)
+    failed = [r for r in results if r["error"]]
+    if failed:  # the table is written, with the errors; the command failed
+        runs_dir = Path(args.runs_dir) if args.runs_dir else Path(args.out) / "runs"
+        _print_error("table2", f"{len(failed)} of {len(results)} models failed: "
+                     + "; ".join(f"{r['name']} ({r['error']})" for r in failed)
+                     + f". The table ({Path(args.out) / 'table2.md'}) lists them; their records are in {runs_dir}/")
+        return 1
     return 0
 
 
@@ -150,6 +194,9 @@ def _repose(args: argparse.Namespace) -> int:
     from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
 
     scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, **(QUICK if args.quick else {}))
+    _require_seeds(args.seeds)
+    if args.calibrate is not None and not 0.0 < args.calibrate < 90.0:
+        raise ValueError(f"--calibrate {args.calibrate:g} deg: the target repose angle must lie in (0, 90) deg")
     seeds = tuple(range(args.seeds))
     out = prepare_output_directory(args.out, args.overwrite)
     paper = PAPER_REPOSE[args.material]
@@ -179,6 +226,7 @@ def _repose(args: argparse.Namespace) -> int:
 def _section4(args: argparse.Namespace) -> int:
     from pydem_edu.runs.section4 import run_section4
 
+    _require_seeds(args.seeds)
     run_section4(Path(args.out), quick=args.quick, workers=args.workers, overwrite=args.overwrite,
                  seeds=tuple(range(args.seeds)), runs_dir=Path(args.runs_dir) if args.runs_dir else None,
                  rerender=args.rerender)
@@ -194,7 +242,12 @@ def _sweep(args: argparse.Namespace) -> int:
     out = args.out or str(Path(args.file).with_suffix(""))
     print(f"sweep {args.file}: " + ", ".join(f"{n} {status}" for status, n in counts.items())
           + f"; index {out}/index.sqlite; report: pydem-edu sweep-report {out}")
-    return 0 if counts.get("failed", 0) == 0 else 1
+    failed = counts.get("failed", 0)
+    if failed:
+        _print_error("sweep", f"{failed} of {sum(counts.values())} runs failed: their errors are in "
+                     f"`pydem-edu sweep-report {out}` (report.md), their records in {out}/runs/")
+        return 1
+    return 0
 
 
 def _sweep_report(args: argparse.Namespace) -> int:
@@ -297,6 +350,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _require_seeds(seeds: int) -> None:
+    if seeds < 1:
+        raise ValueError(f"--seeds {seeds} must be >= 1 (the number of random packings)")
+
+
+def _print_error(command: str, error: BaseException | str) -> None:
+    """One line on stderr: the error's message and its notes (where a failed run's records are)."""
+    parts = [str(error), *getattr(error, "__notes__", ())]
+    text = "; ".join(" ".join(line.strip() for line in str(part).splitlines() if line.strip()) for part in parts)
+    print(f"pydem-edu {command}: error: {text}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")  # the commands write figures to files, never to a window
     args = build_parser().parse_args(argv)
@@ -304,8 +369,12 @@ def main(argv: list[str] | None = None) -> int:
         return args.handler(args)
     except KeyboardInterrupt:
         return 130
-    except (FileExistsError, FileNotFoundError, ValueError, KeyError) as error:
-        print(f"pydem-edu {args.command}: error: {error}", file=sys.stderr)
+    except SimulationError as error:  # a run that failed; the error's note says where its records are
+        _print_error(args.command, error)
+        return 1
+    except (PydemError, ValueError, FileNotFoundError, FileExistsError) as error:  # the user's input
+        # not KeyError: an unknown name raises UnknownNameError (a PydemError); any other KeyError is a bug
+        _print_error(args.command, error)
         return 2
 
 

@@ -31,6 +31,12 @@ class ProgressBar:
         sys.stderr.write(("\r" + text) if self.interactive else (text + "\n"))
         sys.stderr.flush()
 
+    def abort(self) -> None:
+        """End the bar's line (a run stopped by an error), so that what follows starts a line of its own."""
+        if self.interactive and self.last_print >= 0.0:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
     def finish(self, steps: int, elapsed: float) -> None:
         rate = steps / elapsed if elapsed > 0 else float("inf")
         text = f"{steps} steps to t = {self.sim.time:.4g} s in {elapsed:.1f} s ({rate:.0f} steps/s)"

@@ -1,4 +1,8 @@
-"""Output files written atomically (write to a temporary name, then rename)."""
+"""Output files written atomically (write to a temporary name, then rename), and output directories.
+
+The errors name the path: an output directory that is an existing file (or inside one) is refused
+with a FileExistsError before anything runs.
+"""
 
 from __future__ import annotations
 
@@ -11,11 +15,35 @@ from pathlib import Path
 import numpy as np
 
 
-def prepare_output_directory(path: str | Path, overwrite: bool) -> Path:
-    """Create ``path``; refuse an existing non-empty directory unless ``overwrite``."""
-    out = Path(path)
+def require_directory_path(path: str | Path, what: str = "output directory") -> Path:
+    """``Path(path)``, if it is a directory or can be made one; FileExistsError naming the file in the way.
+
+    ``what`` names the path in the message ("output directory", "packing cache", ...).
+    """
+    path = Path(path)
+    for candidate in (path, *path.parents):
+        if candidate.exists():
+            if candidate.is_dir():
+                return path
+            if candidate == path:
+                raise FileExistsError(f"{what} {str(path)!r} is an existing file, not a directory")
+            raise FileExistsError(f"{what} {str(path)!r} cannot be made: {str(candidate)!r} is an existing file, "
+                                  "not a directory")
+    return path
+
+
+def make_directory(path: str | Path, what: str = "output directory") -> Path:
+    """Create ``path`` (and its parents) if needed; FileExistsError naming the file in the way."""
+    path = require_directory_path(path, what)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def prepare_output_directory(path: str | Path, overwrite: bool, what: str = "output directory") -> Path:
+    """Create ``path``; refuse an existing non-empty directory unless ``overwrite``, and an existing file."""
+    out = require_directory_path(path, what)
     if out.exists() and any(out.iterdir()) and not overwrite:
-        raise FileExistsError(f"output directory {str(out)!r} exists and is not empty; pass --overwrite to replace its files")
+        raise FileExistsError(f"{what} {str(out)!r} exists and is not empty; pass --overwrite to replace its files")
     out.mkdir(parents=True, exist_ok=True)
     return out
 

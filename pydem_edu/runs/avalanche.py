@@ -23,6 +23,13 @@ roll on a flat bed without losing energy: a few keep rolling for ever); it is cu
 
 Ctrl-C saves ``checkpoint.pkl`` (the whole simulation and the records so far);
 ``run_avalanche(..., resume=True)`` (``pydem-edu run ... --resume``) continues from it.
+
+A run stopped by a :class:`~pydem_edu.errors.SimulationError` (an overlap past
+``max_overlap_fraction``, a non-finite state) keeps what it recorded: ``timeseries.csv`` (the
+samples up to the failure), ``vtk/`` (the frames so far, when asked for) and ``failure.json``
+(the error, its step and time, the scenario); no ``metrics.json``, which marks a finished run
+(:mod:`pydem_edu.runs.failure`).  The error is raised again with a note naming the directory
+and the files.
 """
 
 from __future__ import annotations
@@ -37,11 +44,13 @@ from pathlib import Path
 
 import numpy as np
 
-from pydem_edu.io.files import write_csv, write_json
+from pydem_edu.errors import InputFileError, SimulationError
+from pydem_edu.io.files import require_directory_path, write_csv, write_json
 from pydem_edu.measure.deposit import deposit_metrics, gap_rule_extent
 from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.progress import ProgressBar
+from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
 from pydem_edu.scenarios.avalanche import AvalancheScenario, PreparedAvalanche, pack, prepare
 
 #: the metrics compared with Table 2, in the order of the table
@@ -154,15 +163,15 @@ def run_avalanche(
     resume: bool = False,
 ) -> dict:
     """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics."""
-    out = Path(out)
+    out = require_directory_path(out)
+    if cache_dir is not None:
+        require_directory_path(cache_dir, "packing cache")
     checkpoint = out / "checkpoint.pkl"
     started = wallclock.perf_counter()
     if resume:
         if not checkpoint.exists():
             raise FileNotFoundError(f"no checkpoint to resume from: {checkpoint} does not exist")
-        with checkpoint.open("rb") as handle:
-            saved = pickle.load(handle)
-        prepared, record, wall_prepare = saved["prepared"], saved["record"], saved["wall_prepare"]
+        prepared, record, wall_prepare = _load_checkpoint(checkpoint)
         if asdict(prepared.scenario) != asdict(scenario):
             raise ValueError(f"{checkpoint} belongs to another scenario ({prepared.scenario.name}); "
                              "run without --resume, or with the same scenario")
@@ -174,7 +183,11 @@ def run_avalanche(
         if log:
             log(f"{scenario.name}: REDF packing of {len(packing)} type-{scenario.particle_type} particles, porosity "
                 f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
-        prepared = prepare(scenario, packing, progress=False)
+        try:
+            prepared = prepare(scenario, packing, progress=False)
+        except SimulationError as error:
+            keep_partial_record(out, error, asdict(scenario), phase="settling in the box (before release)")
+            raise
         sim = prepared.sim
         if log:
             log(f"{scenario.name}: {sim}; settled in {prepared.settle_time:.2f} s (rms speed "
@@ -223,6 +236,14 @@ def run_avalanche(
         _log(f"\ninterrupted at t = {sim.time - record.release_time:.2f} s after release; state saved in {checkpoint}.\n"
              f"resume with: pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
         raise
+    except SimulationError as error:
+        record.wall_run += wallclock.perf_counter() - run_start
+        if bar is not None:
+            bar.abort()
+        keep_partial_record(out, error, asdict(scenario), phase="after release", series=record.series,
+                            frames=record.frames, release_time=record.release_time, radius=sim.discs.radius,
+                            particle=sim.bodies.group[sim.discs.body], vtk=vtk)
+        raise
     record.wall_run += wallclock.perf_counter() - run_start
     if bar is not None:
         bar.finish(round((sim.time - record.release_time) / sim.dt), record.wall_run)
@@ -236,7 +257,25 @@ def run_avalanche(
     _write_outputs(prepared, record, metrics, out, vtk=vtk, animation=animation, figures=figures)
     if checkpoint.exists():
         checkpoint.unlink()
+    (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
+
+
+def _load_checkpoint(path: Path) -> tuple[PreparedAvalanche, RunRecord, float]:
+    """(prepared, record, wall_prepare) from a ``checkpoint.pkl``; InputFileError naming it if it is not one."""
+    data = path.read_bytes()
+    # a pickle of protocol >= 2 starts with PROTO (0x80) and ends with STOP ("."): garbage and truncated files do not
+    if not (data[:1] == b"\x80" and data.endswith(b".")):
+        raise InputFileError(f"{path} is not a pydem-edu checkpoint (or was cut short): run without --resume "
+                             "(and with --overwrite) to start again")
+    try:
+        saved = pickle.loads(data)
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError) as error:
+        raise InputFileError(f"{path} cannot be read as a checkpoint ({type(error).__name__}: {error}; written by "
+                             "another version of pydem-edu?): run without --resume to start again") from None
+    if not isinstance(saved, dict) or not {"prepared", "record", "wall_prepare"} <= set(saved):
+        raise InputFileError(f"{path} is not a pydem-edu checkpoint: run without --resume to start again")
+    return saved["prepared"], saved["record"], saved["wall_prepare"]
 
 
 def _metrics(prepared: PreparedAvalanche, record: RunRecord, wall_prepare: float) -> dict:

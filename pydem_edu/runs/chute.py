@@ -15,6 +15,9 @@ until at rest without damping, and write into ``out``:
   successive travel times), ``edges.png`` (Figure 10: leading and trailing edges against time);
   ``animation.gif`` or ``.mp4``.
 
+A run stopped by a SimulationError keeps ``timeseries.csv`` and ``vtk/`` so far and writes
+``failure.json`` instead of ``metrics.json`` (:mod:`pydem_edu.runs.failure`).
+
 Front and rear: the section 3 gap rules (40 and 7.5 mean particle diameters) on the x of the
 particles' centres (Figure 10 plots positions along the chute's horizontal axis).
 At rest (docs/section4.md): over the last ``rest_window`` s, the median particle speed has stayed
@@ -35,12 +38,14 @@ from pathlib import Path
 import numpy as np
 
 from pydem_edu.damping import CundallLocalDamping, NoDamping
-from pydem_edu.io.files import write_csv, write_json
+from pydem_edu.errors import SimulationError
+from pydem_edu.io.files import require_directory_path, write_csv, write_json
 from pydem_edu.measure.deposit import gap_rule_extent
 from pydem_edu.measure.flow import particle_view, rms_speed
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.progress import ProgressBar
+from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
 from pydem_edu.scenarios.chute import ChuteScenario
 from pydem_edu.simulation import Simulation
 
@@ -163,46 +168,60 @@ def deposit_shape(x: np.ndarray, mass: np.ndarray, bin_width: float) -> dict[str
 def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path | None = None,
               progress: bool = True, vtk: bool = True, animation: bool = True, figures: bool = True) -> dict:
     """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics."""
-    out = Path(out)
+    out = require_directory_path(out)
+    if cache_dir is not None:
+        require_directory_path(cache_dir, "packing cache")
     started = wallclock.perf_counter()
     packing = pack_chute(scenario, cache_dir)
     if progress:
         _log(f"{scenario.name}: REDF packing of {len(packing)} {scenario.material} particles, porosity "
              f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
     sim, gate = build_chute(scenario, packing)
-    sim.damping = CundallLocalDamping(scenario.settle_damping)
-    check = max(1, round(0.01 / sim.dt))
-    sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
-            max_duration=scenario.max_settle_time)
-    settle_time, settle_speed = sim.time, rms_speed(sim)
-    sim.damping = NoDamping()
-    if progress:
-        _log(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); releasing")
-    initial = particle_view(sim)
-    record = _Record(sim.time, scenario.mean_diameter)
-    sim.remove_walls(gate)
-    wall_prepare = wallclock.perf_counter() - started
-    _sample(sim, record)
-    _frame(sim, record)
-    next_frame = scenario.frame_interval
-    sample_steps = max(1, round(scenario.sample_interval / sim.dt))
-    bar = ProgressBar(sim, round(scenario.max_duration / sim.dt)) if progress else None
-    run_start = wallclock.perf_counter()
-    while True:
-        sim.run(steps=sample_steps)
-        t = sim.time - record.release_time
+    record: _Record | None = None  # before release: nothing recorded yet
+    bar: ProgressBar | None = None
+    try:
+        sim.damping = CundallLocalDamping(scenario.settle_damping)
+        check = max(1, round(0.01 / sim.dt))
+        sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
+                max_duration=scenario.max_settle_time)
+        settle_time, settle_speed = sim.time, rms_speed(sim)
+        sim.damping = NoDamping()
+        if progress:
+            _log(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); releasing")
+        initial = particle_view(sim)
+        record = _Record(sim.time, scenario.mean_diameter)
+        sim.remove_walls(gate)
+        wall_prepare = wallclock.perf_counter() - started
         _sample(sim, record)
-        if t >= next_frame - 0.5 * sim.dt:
-            _frame(sim, record)
-            next_frame += scenario.frame_interval
+        _frame(sim, record)
+        next_frame = scenario.frame_interval
+        sample_steps = max(1, round(scenario.sample_interval / sim.dt))
+        bar = ProgressBar(sim, round(scenario.max_duration / sim.dt)) if progress else None
+        run_start = wallclock.perf_counter()
+        while True:
+            sim.run(steps=sample_steps)
+            t = sim.time - record.release_time
+            _sample(sim, record)
+            if t >= next_frame - 0.5 * sim.dt:
+                _frame(sim, record)
+                next_frame += scenario.frame_interval
+            if bar is not None:
+                bar.update(round(t / sim.dt), wallclock.perf_counter() - run_start)
+            if chute_at_rest(record.series, scenario, record.mean_diameter):
+                record.stop_reason = "at rest"
+                break
+            if t >= scenario.max_duration:
+                record.stop_reason = f"max_duration = {scenario.max_duration:g} s reached before rest"
+                break
+    except SimulationError as error:  # keep what was recorded, say where (runs/avalanche.py does the same)
         if bar is not None:
-            bar.update(round(t / sim.dt), wallclock.perf_counter() - run_start)
-        if chute_at_rest(record.series, scenario, record.mean_diameter):
-            record.stop_reason = "at rest"
-            break
-        if t >= scenario.max_duration:
-            record.stop_reason = f"max_duration = {scenario.max_duration:g} s reached before rest"
-            break
+            bar.abort()
+        keep_partial_record(out, error, scenario.as_dict(), vtk=vtk, radius=sim.discs.radius,
+                            particle=sim.bodies.group[sim.discs.body],
+                            **({"phase": "after release", "series": record.series, "frames": record.frames,
+                                "release_time": record.release_time} if record is not None
+                               else {"phase": "settling behind the gate (before release)"}))
+        raise
     wall_run = wallclock.perf_counter() - run_start
     if bar is not None:
         bar.finish(round((sim.time - record.release_time) / sim.dt), wall_run)
@@ -212,6 +231,7 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
     metrics = _metrics(sim, scenario, record, packing, initial, settle_time, wall_prepare, wall_run)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
     _write_outputs(sim, scenario, record, metrics, out, vtk=vtk, animation=animation, figures=figures)
+    (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
 
 

@@ -81,6 +81,8 @@ def _fmt(value: float | None) -> str:
 def repose_study(scenario: ReposeScenario, seeds: Sequence[int] = (0, 1, 2),
                  log: Callable[[str], None] | None = None) -> dict:
     """The repose angle over several random packings: mean, standard deviation, every run."""
+    if not len(seeds):
+        raise ValueError(f"seeds = {seeds!r} is empty: at least one packing seed is needed")
     runs = [run_repose(scenario.replace(seed=int(seed)), log=log) for seed in seeds]
     angles = [r["angle_deg"] for r in runs]
     return {"material": scenario.material, "phi_m": scenario.friction_deg, "seeds": list(seeds),

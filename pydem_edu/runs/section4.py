@@ -25,12 +25,15 @@ import time as wallclock
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from pydem_edu.io.files import _atomic_write, prepare_output_directory
+from pydem_edu.errors import InputFileError
+from pydem_edu.io.files import _atomic_write, make_directory, prepare_output_directory
+from pydem_edu.io.inputs import read_json
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.chute import SECTION4_QUANTITIES, run_chute
 from pydem_edu.runs.repose import repose_study
 from pydem_edu.scenarios.chute import EXPERIMENTS, ChuteScenario
 from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
+from pydem_edu.validation import require_count
 
 CASES = ("repose_vestolen", "repose_glass", "exp87", "exp97", "exp117")
 
@@ -77,7 +80,10 @@ def run_section4(out: Path, quick: bool = False, workers: int | None = None, ove
     """
     if rerender:
         out = Path(out)
-        stored = json.loads((out / "section4.json").read_text())
+        stored = read_json(out / "section4.json", "section 4 results file")
+        if not isinstance(stored, dict) or not set(CASES) <= set(stored):
+            raise InputFileError(f"section 4 results file {str(out / 'section4.json')!r} does not hold the cases "
+                                 f"{', '.join(CASES)}: run `pydem-edu section4 --out {out}` (without --rerender)")
         runs_dir = Path(runs_dir) if runs_dir else out / "runs"
         results = {case: dict(value) for case, value in stored.items()}
         for name in ("exp87", "exp97", "exp117"):
@@ -86,9 +92,12 @@ def run_section4(out: Path, quick: bool = False, workers: int | None = None, ove
         _write_tables(out, results, meta.get("quick", quick), meta.get("workers", 1), meta.get("total_s", float("nan")),
                       tuple(meta.get("seeds", seeds)))
         return results
+    if not seeds:
+        raise ValueError("seeds = () is empty: the repose tests need at least one packing seed")
+    if workers is not None:
+        require_count("workers", workers)
     out = prepare_output_directory(out, overwrite)
-    runs_dir = Path(runs_dir) if runs_dir else out / "runs"
-    runs_dir.mkdir(parents=True, exist_ok=True)
+    runs_dir = make_directory(Path(runs_dir) if runs_dir else out / "runs", "runs directory")
     cache_dir = str(runs_dir / "packings")
     workers = max(1, min(workers or os.cpu_count() or 1, len(CASES)))
     started = wallclock.perf_counter()

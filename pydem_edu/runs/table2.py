@@ -23,11 +23,12 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
 
-from pydem_edu.io.files import _atomic_write, prepare_output_directory, write_csv
+from pydem_edu.io.files import _atomic_write, make_directory, prepare_output_directory, write_csv
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.avalanche import TABLE2_QUANTITIES, run_avalanche
 from pydem_edu.scenarios.avalanche import AvalancheScenario, pack
 from pydem_edu.scenarios.banton2009 import TABLE2, preset
+from pydem_edu.validation import require_count
 
 
 def _one(name: str, quick: bool, runs_dir: str, cache_dir: str) -> dict:
@@ -64,13 +65,14 @@ def run_table2(out: Path, models: list[str] | None = None, quick: bool = False, 
     """
     names = list(TABLE2) if models is None else [preset(m if str(m).startswith("model") else f"model{m}").name
                                                   for m in models]
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if workers is not None:
+        require_count("workers", workers)
+    out = make_directory(out)
     runs_dir = Path(runs_dir or out / "runs")
     reused = [r for r in (_finished(n, quick, runs_dir) for n in names) if r is not None] if reuse else []
     if not reuse:
-        runs_dir = prepare_output_directory(runs_dir, overwrite)
-    runs_dir.mkdir(parents=True, exist_ok=True)
+        runs_dir = prepare_output_directory(runs_dir, overwrite, "runs directory")
+    make_directory(runs_dir, "runs directory")
     for result in reused:
         print(f"table2: {result['name']} reused from {runs_dir / result['name']}", flush=True)
     done = {r["name"] for r in reused}

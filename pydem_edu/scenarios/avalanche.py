@@ -24,7 +24,6 @@ import difflib
 import hashlib
 import json
 import math
-import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
@@ -36,6 +35,8 @@ from contact_laws.model import ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping, NoDamping
+from pydem_edu.errors import UnknownNameError
+from pydem_edu.io.inputs import read_toml
 from pydem_edu.materials import Material
 from pydem_edu.measure.flow import rms_speed
 from pydem_edu.packing.redf import Packing, redf_pack
@@ -183,8 +184,7 @@ class AvalancheScenario:
     def from_toml(cls, path: str | Path) -> AvalancheScenario:
         """Read a scenario file: a ``[scenario]`` table; ``preset = "modelN"`` starts from a preset."""
         path = Path(path)
-        with path.open("rb") as handle:
-            data = tomllib.load(handle)
+        data = read_toml(path, "scenario file")
         table = data.get("scenario")
         if not isinstance(table, dict):
             raise ValueError(f"{path}: a scenario file needs a [scenario] table (see `pydem-edu scenario model3`)")
@@ -196,7 +196,8 @@ class AvalancheScenario:
             if key not in valid:
                 close = difflib.get_close_matches(key, valid, n=1)
                 hint = f" Did you mean {close[0]!r}?" if close else ""
-                raise KeyError(f"{path}: unknown scenario key {key!r}.{hint} Valid keys: {', '.join(sorted(valid))}")
+                raise UnknownNameError(f"{path}: unknown scenario key {key!r}.{hint} Valid keys: "
+                                       f"{', '.join(sorted(valid))}")
         for f in fields(cls):
             if f.name in table:
                 table[f.name] = _coerce(f.name, table[f.name], type(getattr(cls(), f.name)), path)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pydem_edu.errors import UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
 
@@ -66,13 +67,13 @@ PAPER_PARTICLE_COUNTS = {"A": 2762, "B": 1361, "C": 1735}
 
 
 def preset(name: str) -> Table2Model:
-    """The Table 2 model called ``name``; a KeyError lists the valid names with a close match."""
+    """The Table 2 model called ``name``; an UnknownNameError (a KeyError) lists the valid names with a close match."""
     try:
         return TABLE2[name]
     except KeyError:
         close = difflib.get_close_matches(str(name), TABLE2, n=1)
         hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise KeyError(f"unknown preset {name!r}.{hint} Valid presets: {', '.join(TABLE2)}") from None
+        raise UnknownNameError(f"unknown preset {name!r}.{hint} Valid presets: {', '.join(TABLE2)}") from None
 
 
 @dataclass(frozen=True)

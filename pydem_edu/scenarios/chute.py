@@ -32,6 +32,7 @@ from contact_laws.coulomb import Coulomb
 from contact_laws.model import ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.errors import UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
@@ -167,7 +168,7 @@ class ChuteScenario:
         if name not in EXPERIMENTS:
             close = difflib.get_close_matches(str(name), EXPERIMENTS, n=1)
             hint = f" Did you mean {close[0]!r}?" if close else ""
-            raise KeyError(f"unknown chute experiment {name!r}.{hint} Valid: {', '.join(EXPERIMENTS)}")
+            raise UnknownNameError(f"unknown chute experiment {name!r}.{hint} Valid: {', '.join(EXPERIMENTS)}")
         experiment = EXPERIMENTS[name]
         material = LAB_MATERIALS[experiment.material]
         cr_bed = material.restitution[experiment.lining] ** 2
@@ -179,7 +180,8 @@ class ChuteScenario:
             values.update(QUICK)
         unknown = set(changes) - {f.name for f in fields(cls)}
         if unknown:
-            raise KeyError(f"unknown chute scenario key(s) {sorted(unknown)}; valid: {', '.join(f.name for f in fields(cls))}")
+            raise UnknownNameError(f"unknown chute scenario key(s) {sorted(unknown)}; valid: "
+                                   f"{', '.join(f.name for f in fields(cls))}")
         values.update(changes)
         return cls(**values)  # type: ignore[arg-type]
 

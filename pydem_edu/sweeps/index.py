@@ -14,6 +14,8 @@ import sqlite3
 import time
 from pathlib import Path
 
+from pydem_edu.errors import InputFileError
+
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
     key TEXT PRIMARY KEY, position INTEGER, params TEXT NOT NULL, status TEXT NOT NULL,
@@ -32,8 +34,13 @@ class SweepIndex:
         self.path = Path(directory) / "index.sqlite"
         self.connection = sqlite3.connect(self.path)
         self.connection.row_factory = sqlite3.Row
-        self.connection.executescript(SCHEMA)
-        self.connection.commit()
+        try:
+            self.connection.executescript(SCHEMA)
+            self.connection.commit()
+        except sqlite3.DatabaseError as error:  # the file is there but is not an SQLite database
+            self.connection.close()
+            raise InputFileError(f"sweep index {str(self.path)!r} cannot be opened: {error} "
+                                 "(move it away and run the sweep again to rebuild it)") from None
 
     def close(self) -> None:
         self.connection.close()

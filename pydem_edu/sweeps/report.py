@@ -16,6 +16,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
+from pydem_edu.errors import UnknownNameError
 from pydem_edu.io.files import _atomic_write
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.sweeps.index import SweepIndex
@@ -47,12 +48,12 @@ def sweep_report(directory: str | Path, x: str | None = None, metrics: Sequence[
     if x is None:
         x = swept[0]
     if x not in swept:
-        raise KeyError(f"x = {x!r} is not a swept parameter; swept: {', '.join(swept)}")
+        raise UnknownNameError(f"x = {x!r} is not a swept parameter; swept: {', '.join(swept)}")
     kind = "chute" if "runout_m" in metric_names else "avalanche"
     chosen = list(metrics) if metrics else [m for m in DEFAULT_METRICS[kind] if m in metric_names]
     unknown = [m for m in chosen if m not in metric_names]
     if unknown and metric_names:
-        raise KeyError(f"unknown metric(s) {unknown}; the runs have: {', '.join(metric_names)}")
+        raise UnknownNameError(f"unknown metric(s) {unknown}; the runs have: {', '.join(metric_names)}")
 
     header = ["position", "key", "status", *swept, *metric_names, "wall_s", "error"]
     buffer = io.StringIO()

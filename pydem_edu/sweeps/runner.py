@@ -34,8 +34,10 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
+from pydem_edu.io.files import make_directory
 from pydem_edu.sweeps.index import SweepIndex
 from pydem_edu.sweeps.spec import SweepSpec, load_sweep
+from pydem_edu.validation import require_count
 
 
 def summarize(metrics: dict) -> dict:
@@ -112,9 +114,12 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
 
     Returns the index's final counts by status.
     """
+    if workers is not None:
+        require_count("workers", workers)
     spec = load_sweep(path)
     out = Path(out) if out is not None else Path(path).with_suffix("")
-    (out / "runs").mkdir(parents=True, exist_ok=True)
+    make_directory(out, "sweep directory")
+    (out / "runs").mkdir(exist_ok=True)
     index = SweepIndex(out)
     try:
         index.record_start(spec.source)
@@ -190,7 +195,11 @@ def _run_on_dask(spec: SweepSpec, index: SweepIndex, out: Path, todo: list[tuple
                  progress: bool) -> None:
     from distributed import Client, as_completed
 
-    with Client(scheduler, timeout="30s") as client:
+    try:
+        client = Client(scheduler, timeout="30s")
+    except (OSError, ValueError) as error:  # no scheduler there, or not an address
+        raise ValueError(f"scheduler = {scheduler!r}: cannot connect to a Dask scheduler there ({error})") from None
+    with client:
         workers = max(1, sum(w["nthreads"] for w in client.scheduler_info()["workers"].values()))
         bar = _Progress(len(spec.runs), workers, progress)
         cache = str((out / "packings").resolve())

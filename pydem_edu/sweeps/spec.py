@@ -33,10 +33,11 @@ import difflib
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+from pydem_edu.errors import UnknownNameError
+from pydem_edu.io.inputs import parse_toml, read_text
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 from pydem_edu.scenarios.chute import EXPERIMENTS, ChuteScenario
 
@@ -99,26 +100,25 @@ def _check_names(names, types: dict[str, type], where: str) -> None:
         if name not in types:
             close = difflib.get_close_matches(name, types, n=1)
             hint = f" Did you mean {close[0]!r}?" if close else ""
-            raise KeyError(f"{where}: unknown parameter {name!r}.{hint} Valid parameters: {', '.join(sorted(types))}")
+            raise UnknownNameError(f"{where}: unknown parameter {name!r}.{hint} Valid parameters: "
+                                   f"{', '.join(sorted(types))}")
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file (module docstring); every run's scenario is built once here."""
     path = Path(path)
-    source = path.read_text()
-    try:
-        data = tomllib.loads(source)
-    except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"{path}: not a TOML file ({error})") from None
+    source = read_text(path, "sweep file")
+    data = parse_toml(source, path, "sweep file")
     unknown = set(data) - _TABLES
     if unknown:
-        raise KeyError(f"{path}: unknown table(s) {sorted(unknown)}; a sweep file has {', '.join(sorted(_TABLES))}")
+        raise UnknownNameError(f"{path}: unknown table(s) {sorted(unknown)}; a sweep file has "
+                               f"{', '.join(sorted(_TABLES))}")
     sweep = data.get("sweep")
     if not isinstance(sweep, dict) or "base" not in sweep:
         raise ValueError(f"{path}: a sweep file needs a [sweep] table with base = \"model3\" (or exp87, or a .toml)")
     extra = set(sweep) - {"base", "quick"}
     if extra:
-        raise KeyError(f"{path}: unknown key(s) {sorted(extra)} in [sweep]; allowed: base, quick")
+        raise UnknownNameError(f"{path}: unknown key(s) {sorted(extra)} in [sweep]; allowed: base, quick")
     base = str(sweep["base"])
     quick = sweep.get("quick", False)
     if not isinstance(quick, bool):
