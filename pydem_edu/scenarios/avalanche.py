@@ -1,7 +1,7 @@
 """The section 3 avalanche as a value: ``AvalancheScenario`` (a Table 2 preset or a TOML file) and
 the functions that turn it into a packed, settled simulation ready to release.
 
-Procedure (paper section 3, NOTES sections 1-2):
+Procedure (paper section 3; docs/paper-notes.md, stiffness and section 3 geometry):
 
 1. Fill the trapezoidal box (Figure 2) with particles of type A, B or C by REDF
    (:func:`pydem_edu.packing.redf_pack`) at the asked porosity and dispersity.
@@ -29,13 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
+from contact_laws.base import series_stiffness
 from contact_laws.bond import Bond
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import ContactModel
 from contact_laws.registry import make as make_law
+from pydem_edu import timestep
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping, NoDamping
-from pydem_edu.errors import UnknownNameError
+from pydem_edu.errors import PreflightError, UnknownNameError
 from pydem_edu.io.inputs import read_toml
 from pydem_edu.materials import Material
 from pydem_edu.measure.flow import rms_speed
@@ -69,7 +71,7 @@ class AvalancheScenario:
     ``delta`` substratum friction angles; ``CRd``, ``CRs`` coefficients of rebound between
     particles and with the substratum (eq 9); ``normal_law`` one of NORMAL_LAWS
     (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2).
-    Materials (Table 1, NOTES section 1): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
+    Materials (Table 1; docs/paper-notes.md, stiffness): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
     ``ks_bed`` (substratum).  Packing: ``porosity``, ``dispersity``, ``particle_scale`` (every
     particle size times this; the quick version uses 3: nine times fewer, coarser particles in
     the same geometry), ``seed``.  Geometry: see :class:`Section3Geometry`.  Procedure:
@@ -79,7 +81,7 @@ class AvalancheScenario:
     one mean disc diameter; ``max_duration`` s after release at most.  Measurements:
     ``flow_time`` t_s, ``window_width``, ``window_height_fraction`` (of H); ``sample_interval``
     (time series) and ``frame_interval`` (snapshots, VTK, animation) in s.
-    Stiffness: 6e8 N/m, four times NOTES section 1's 1.5e8 N/m.  With CR = 1 the fastest grains
+    Stiffness: 6e8 N/m, four times the default 1.5e8 N/m (docs/paper-notes.md, stiffness).  With CR = 1 the fastest grains
     reach 85-92 m/s (a little above free fall from the box, by collisions at the front); a grain
     hitting the bed or another grain at such a speed sinks into it by v_n sqrt(rho pi / K_n),
     whatever its size: about one radius at 1.5e8 N/m, where the quick models 6, 8, 8b and 9 ended
@@ -167,6 +169,28 @@ class AvalancheScenario:
                          high_inclusive=False)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise ValueError(f"seed = {self.seed!r} must be an integer")
+        self._check_stiffness()
+
+    def _check_stiffness(self) -> None:
+        """Refuse, before any packing, a stiffness under which the largest grain would sink more
+        than ``Simulation``'s ``max_self_weight_overlap`` (0.05 radii) into its support at rest."""
+        base = PARTICLE_TYPES[self.particle_type]
+        largest = self.particle_scale * (1.0 + self.dispersity)  # size factors in [1 - d, 1 + d]
+        mass = self.density * math.pi * sum(r * r for _, _, r in base.discs) * largest**2  # sum of disc areas
+        radius = min(r for _, _, r in base.discs) * largest
+        rest = min(self.CRd, self.CRs) if self.normal_law == "hysteretic_cr" else 1.0
+        softest = min(series_stiffness(self.kn, self.kn), series_stiffness(self.kn, self.kn_bed))
+        overlap = mass * 9.81 / (rest * float(softest))
+        limit = 0.05
+        secant = f" on the secant of eq 9 (CR = {rest:g})" if rest < 1.0 else ""
+        if overlap > limit * radius:
+            needed = timestep.minimum_stiffness(mass, radius, 9.81, limit, rest)
+            raise PreflightError(
+                f"kn = {self.kn:g} N/m, kn_bed = {self.kn_bed:g} N/m: too soft for rigid grains; the largest "
+                f"particle ({mass:.4g} kg) would sink {overlap:.4g} m = {overlap / radius:.3g} radii into its support "
+                f"under its own weight{secant} (allowed: "
+                f"{limit:g} radii).  The smallest workable stiffness is kn = kn_bed = {needed:.3g} N/m; the printed "
+                "Table 1 value 1.5e3 N/m is unusable (docs/paper-notes.md, stiffness)")
 
     # ------------------------------------------------------------------ construction
     @classmethod
