@@ -343,7 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--kernel", default="auto",
                        help="contact kernel(s), comma-separated: auto, numpy, compiled (default auto)")
     bench.add_argument("--repeats", type=int, default=3)
-    bench.add_argument("--lammps", action="store_true", help="also run ../shared/bench/lammps_throughput.sh")
+    bench.add_argument("--lammps", action="store_true", help="also run LAMMPS on the same problem (see --lammps-script)")
     bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")
     bench.add_argument("--track-energy", action="store_true", help="keep the energy ledger during the run")
     bench.set_defaults(handler=_bench)
