@@ -239,3 +239,21 @@ def test_a_bad_value_is_named_before_anything_runs(command, words, tmp_path, cap
     for word in words:
         assert word in line
     assert not (tmp_path / "r").exists() and not (tmp_path / "study").exists()  # nothing made before the check
+
+
+@pytest.mark.parametrize("line, words", [
+    ("kn = 1500.0", ["kn = 1500 N/m", "smallest workable stiffness is kn = kn_bed = ", "Table 1"]),
+    ("phi_m = 95.0", ["phi_m = 95.0 deg", "[0, 90)"]),
+])
+def test_a_bad_value_in_a_scenario_file_names_the_file_and_runs_nothing(line, words, tmp_path, capsys):
+    """Table 1's printed stiffness in a scenario file is refused before packing (it packed for 600
+    steps and died with a traceback inside REDF); the line names the file, the value and the fix."""
+    path = tmp_path / "mine.toml"
+    path.write_text(f'[scenario]\npreset = "model3"\n{line}\n')
+    code, _, err = run_cli(capsys, "run", path, "--out", tmp_path / "out")
+    assert code == 2
+    message = error_line(err, "run")
+    assert str(path) in message
+    for word in words:
+        assert word in message
+    assert not (tmp_path / "out").exists()

@@ -225,11 +225,18 @@ class AvalancheScenario:
         for f in fields(cls):
             if f.name in table:
                 table[f.name] = _coerce(f.name, table[f.name], type(getattr(cls(), f.name)), path)
-        if base is not None:
-            return cls.from_preset(str(base), quick=quick, **table)
-        if quick:
-            table = {**QUICK, **table}
-        return cls(**table)
+        try:
+            if base is not None:
+                return cls.from_preset(str(base), quick=quick, **table)
+            if quick:
+                table = {**QUICK, **table}
+            return cls(**table)
+        except UnknownNameError as error:  # a preset name
+            raise UnknownNameError(f"{path}: {error}") from None
+        except PreflightError as error:
+            raise PreflightError(f"{path}: {error}") from None
+        except (ValueError, TypeError) as error:  # a value out of its range, named by the check
+            raise ValueError(f"{path}: {error}") from None
 
     def to_toml(self) -> str:
         """The scenario as a TOML file (every key, with its unit in a comment)."""
