@@ -728,7 +728,7 @@ class Simulation:
             x, y, _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
             self.bodies.velocity, self.bodies.angular_velocity,
             history.values, len(model.normal.history_fields), len(model.tangential.history_fields), track,
-            normal_code, p0, p1, tangential_code, q0,
+            normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
             self.dt, self._increment_dt, self.max_overlap_fraction, force, moment)
         if worst >= 0:
             self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y, wall=wall if is_wall else None),

@@ -243,7 +243,7 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
                    kn, ks, tan_friction, effective_mass,
                    x, y, arm_x, arm_y, velocity, omega,
                    history, normal_fields, tangential_fields, track_energy,
-                   normal_code, normal_p0, normal_p1, tangential_code, tangential_p0,
+                   normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
                    dt, increment_dt, max_overlap_fraction, force, moment):
     """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
 
@@ -304,8 +304,10 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
         f_n, h_normal, h_normal_2, stored_n = _normal(normal_code, normal_p0, normal_p1, u, overlap_increment,
                                                       normal_rate, kn[row], effective_mass[row], dt, h_normal,
                                                       h_normal_2)
+        # the slip test's normal force (ContactModel.slip_limit_force): applied, or the elastic K_n U_n
+        f_slip = kn[row] * max(u, 0.0) if slip_from_elastic else f_n
         f_s, h_tangential, stored_s = _tangential(tangential_code, tangential_p0, shear_increment, ks[row],
-                                                  tan_friction[row], f_n, h_tangential)
+                                                  tan_friction[row], f_slip, h_tangential)
         ratio = u / smaller_radius[row]
         if ratio > worst_ratio:
             worst_ratio = ratio

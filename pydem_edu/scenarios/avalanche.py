@@ -32,7 +32,7 @@ import numpy as np
 from contact_laws.base import series_stiffness
 from contact_laws.bond import Bond
 from contact_laws.coulomb import Coulomb
-from contact_laws.model import ContactModel
+from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu import timestep
 from pydem_edu.bodies.shapes import ParticleShape
@@ -70,7 +70,9 @@ class AvalancheScenario:
     Parameters (Table 2): ``particle_type`` "A" | "B" | "C"; ``phi_m`` interparticle and
     ``delta`` substratum friction angles; ``CRd``, ``CRs`` coefficients of rebound between
     particles and with the substratum (eq 9); ``normal_law`` one of NORMAL_LAWS
-    (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2).
+    (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2);
+    ``slip_limit_force`` which normal force bounds the Coulomb slip (eq 6), "applied" or "elastic"
+    (PFC2D's K_n U_n: :class:`~contact_laws.model.ContactModel`).
     Materials (Table 1; docs/paper-notes.md, stiffness): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
     ``ks_bed`` (substratum).  Packing: ``porosity``, ``dispersity``, ``particle_scale`` (every
     particle size times this; the quick version uses 3: nine times fewer, coarser particles in
@@ -107,6 +109,7 @@ class AvalancheScenario:
     CRd: float = 1.0
     CRs: float = 1.0
     normal_law: str = "hysteretic_cr"
+    slip_limit_force: str = "applied"
     density: float = 3283.0
     kn: float = 6.0e8
     ks: float = 6.0e8
@@ -149,6 +152,8 @@ class AvalancheScenario:
             close = difflib.get_close_matches(self.normal_law, NORMAL_LAWS, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"normal_law = {self.normal_law!r}{hint}; allowed: {', '.join(NORMAL_LAWS)}")
+        if self.slip_limit_force not in SLIP_LIMIT_FORCES:
+            raise ValueError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         for name in ("phi_m", "delta"):
             require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
         for name in ("CRd", "CRs"):
@@ -285,7 +290,9 @@ class AvalancheScenario:
             return make_law(self.normal_law, e=math.sqrt(cr)) if self.normal_law == "linear_dashpot" \
                 else make_law(self.normal_law, CR=cr)
         bond = Bond()  # R_t = R_s = infinity: a C particle never breaks (the paper's "rigid contact laws")
-        return (ContactModel(normal(self.CRd), Coulomb(), bond=bond), ContactModel(normal(self.CRs), Coulomb()))
+        slip = self.slip_limit_force
+        return (ContactModel(normal(self.CRd), Coulomb(), bond=bond, slip_limit_force=slip),
+                ContactModel(normal(self.CRs), Coulomb(), slip_limit_force=slip))
 
     def packing_key(self) -> str:
         """A hash of what the packing depends on (to reuse one packing across models)."""
@@ -314,6 +321,7 @@ _UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks"
           "particle_type": "A discs, B clumps, C clusters",
           "type_c_body": "clump (rigid) or cluster (bonded)",
           "dt_safety": "of the stability limit", "normal_law": ", ".join(NORMAL_LAWS),
+          "slip_limit_force": "applied or elastic (the normal force of eq 6's slip test)",
           "particle_scale": "x the paper's sizes", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]"}
 
 
