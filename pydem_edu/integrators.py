@@ -29,6 +29,9 @@ class Integrator(ABC):
 
     #: True if ``state.velocity`` lags the positions by dt/2 after a step (centred differences)
     velocities_at_half_step: bool = False
+    #: True if the first step after :meth:`reset` evaluates the forces again at the positions of
+    #: the last evaluation (the simulation then gives that evaluation a zero displacement)
+    reevaluates_after_reset: bool = False
 
     def __init__(self) -> None:
         self.steps = 0
@@ -92,6 +95,8 @@ class VelocityVerlet(Integrator):
     velocity-dependent laws), so one evaluation per step after the first (which also evaluates
     a^0); ``state.velocity`` is at full steps.
     """
+
+    reevaluates_after_reset = True
 
     def __init__(self) -> None:
         super().__init__()

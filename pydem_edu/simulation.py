@@ -206,7 +206,7 @@ class Simulation:
 
         self.bodies, self.discs, self.bonds, bond_laws = assemble(bodies)
         self._bond_laws: list[Bond] = [law or self.particle_model.bond for law in bond_laws]
-        self._wall_arrays = WallArrays.from_walls(self.walls)
+        self._wall_arrays = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
         self._has_offsets = bool(np.any(self.discs.offset != 0.0))
         self._disc_fixed = self.bodies.fixed[self.discs.body]
         self.skin = (
@@ -252,7 +252,8 @@ class Simulation:
         if not isinstance(integrator, Integrator):
             raise TypeError(f"integrator must be an Integrator (Leapfrog(), VelocityVerlet()), got {integrator!r}")
         self._integrator = integrator
-        integrator.reset()
+        if hasattr(self, "_increment_dt"):
+            self._restart_integrator()
 
     @property
     def damping(self) -> Damping:
@@ -264,8 +265,8 @@ class Simulation:
         if not isinstance(damping, Damping):
             raise TypeError(f"damping must be a Damping (NoDamping(), CundallLocalDamping(chi)), got {damping!r}")
         self._damping = damping
-        if hasattr(self, "_integrator"):
-            self._integrator.reset()  # cached accelerations were damped the old way
+        if hasattr(self, "_increment_dt"):
+            self._restart_integrator()  # cached accelerations were damped the old way
 
     @property
     def contacts(self) -> ContactArrays:
@@ -364,22 +365,55 @@ class Simulation:
                      + 0.5 * np.sum(b.inertia * b.angular_velocity**2 * ~b.fixed))
 
     def remove_walls(self, indices: Sequence[int]) -> None:
-        """Delete walls (e.g. the box around a settled mass); their contacts vanish."""
+        """Delete walls (e.g. the box around a settled mass); their contacts vanish, the contacts
+        with the other walls go on with their history."""
         drop = {int(i) for i in indices}
         for i in drop:
             if not 0 <= i < len(self.walls):
                 raise IndexError(f"wall index {i} out of range: the simulation has {len(self.walls)} walls")
-        # the energy still stored in the deleted walls' contacts is lost with them
-        self.energy.dissipated_normal += self._wall_contacts.stored[0]
-        self.energy.dissipated_friction += self._wall_contacts.stored[1]
         kept = [k for k in range(len(self.walls)) if k not in drop]
+        new_index = np.full(len(self.walls), -1, dtype=np.int64)
+        new_index[kept] = np.arange(len(kept))
         tan_friction = self._wall_arrays.tan_friction[kept]  # keeps a set_friction override
         self.walls = [self.walls[k] for k in kept]
-        self._wall_arrays = WallArrays.from_walls(self.walls)
+        self._wall_arrays = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
         self._wall_arrays.tan_friction = tan_friction
-        self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
+        self._carry_wall_contacts(new_index)
         self._rebuild(self._disc_positions())
+        self._restart_integrator()
+
+    def _carry_wall_contacts(self, new_index: np.ndarray) -> None:
+        """Re-key the wall contacts in force for the new wall arrays (``new_index``: old wall row ->
+        new row, -1 if deleted); the next rebuild moves their history to the new rows.  The
+        energy still stored in the deleted walls' contacts is lost with them (booked as dissipated)."""
+        contacts = self._wall_contacts
+        new_keys = np.full(len(contacts.keys), -1, dtype=np.int64)  # -1: matches no new candidate
+        if len(contacts.active):
+            wall = new_index[contacts.last["wall"]]
+            stays = wall >= 0
+            rows = contacts.active[stays]
+            new_keys[rows] = (contacts.first[rows].astype(np.int64) * self._wall_arrays.n_surfaces
+                              + self._wall_arrays.surface[wall[stays]])
+            contacts.active = rows
+            contacts.last = {k: v[stays] for k, v in contacts.last.items()}
+            contacts.last["wall"] = wall[stays]
+        if self.track_energy:
+            data = contacts.history.data
+            lost = new_keys < 0
+            lost_normal, lost_shear = float(np.sum(data["stored_normal"][lost])), float(np.sum(data["stored_shear"][lost]))
+            self.energy.dissipated_normal += lost_normal
+            self.energy.dissipated_friction += lost_shear
+            contacts.stored = (contacts.stored[0] - lost_normal, contacts.stored[1] - lost_shear)
+        contacts.history.keys = new_keys
+        contacts.keys = new_keys
+
+    def _restart_integrator(self) -> None:
+        """After a change of the system between steps: the integrator forgets what it carried over,
+        and if it evaluates the forces again at the current positions, that evaluation sees no
+        displacement (no shear or bond increment)."""
         self.integrator.reset()
+        if self.integrator.reevaluates_after_reset:
+            self._increment_dt = 0.0
 
     def scale_bodies(self, factor: float) -> None:
         """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion).
@@ -405,8 +439,13 @@ class Simulation:
         report.dt = self.dt
         timestep.check(report, self.dt, self.max_self_weight_overlap)
         self.preflight_report = report
+        walls = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
+        if not np.array_equal(walls.surface, self._wall_arrays.surface):  # a tight arc is now a surface of its own
+            walls.tan_friction = self._wall_arrays.tan_friction
+            self._wall_arrays = walls
+            self._carry_wall_contacts(np.arange(len(self.walls)))
         self._rebuild(self._disc_positions())
-        self.integrator.reset()
+        self._restart_integrator()
 
     def set_friction(self, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
         """Override the friction angles [deg] of every disc (phi_m) and/or every wall (delta).
@@ -421,7 +460,7 @@ class Simulation:
             angle = require_in_range("wall_deg", wall_deg, 0.0, 90.0, high_inclusive=False)
             self._wall_arrays.tan_friction[:] = math.tan(math.radians(angle))
         self._rebuild(self._disc_positions())
-        self.integrator.reset()
+        self._restart_integrator()
 
     def __repr__(self) -> str:
         return (
@@ -711,7 +750,7 @@ class Simulation:
             w = self._wall_arrays
             rows, overlap, n_x, n_y, wall, signed = _compiled.disc_walls(
                 x, y, contact_set.row_disc, contact_set.row_wall, contact_set.run_start, contact_set.radius_sum,
-                w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, track)
+                w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner, track)
         else:
             wall = None
             rows, overlap, n_x, n_y, signed = _compiled.disc_pairs(

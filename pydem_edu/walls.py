@@ -14,6 +14,7 @@ the corner point, once.  Walls joined smoothly (or at a convex corner of a solid
 from __future__ import annotations
 
 import math
+import warnings
 from abc import ABC
 from dataclasses import dataclass
 
@@ -159,8 +160,8 @@ def slope_arc_flat(
     return walls
 
 
-#: two wall ends closer than this [m] (plus 1e-12 of their distance from the origin) are one joint
-JOINT_TOLERANCE = 1e-9
+#: two open wall ends closer than this fraction of (1 m + the largest coordinate) are one joint
+JOINT_TOLERANCE = 1e-7
 #: |t_a x t_b| below this: the walls meet with a common tangent (a smooth joint)
 TANGENT_TOLERANCE = 1e-6
 
@@ -200,10 +201,18 @@ class WallArrays:
     side: np.ndarray
     neighbour: np.ndarray
     neighbour_end: np.ndarray
+    corner: np.ndarray
     surface: np.ndarray
 
     @classmethod
-    def from_walls(cls, walls: list[Wall]) -> WallArrays:
+    def from_walls(cls, walls: list[Wall], smallest_linked_arc: float = 0.0) -> WallArrays:
+        """The arrays of ``walls``, with their joints and surfaces.
+
+        ``smallest_linked_arc`` [m]: an arc whose free concave side is tighter than this (the
+        simulation passes its largest disc radius) stays a surface of its own, since a disc in
+        it can touch both its neighbours at once.  An open end that joins no other wall is
+        warned about (a disc past it would touch nothing).
+        """
         n = len(walls)
         kind = np.zeros(n, dtype=np.int8)
         p0 = np.zeros((n, 2))
@@ -232,9 +241,10 @@ class WallArrays:
             side=np.array([w.side_sign for w in walls], dtype=float),
             neighbour=np.full((n, 2), -1, dtype=np.int64),
             neighbour_end=np.zeros((n, 2), dtype=np.int64),
+            corner=np.zeros((n, 2), dtype=bool),
             surface=np.arange(n, dtype=np.int64),
         )
-        arrays._find_joints()
+        arrays._find_joints(smallest_linked_arc)
         return arrays
 
     def __len__(self) -> int:
@@ -263,39 +273,56 @@ class WallArrays:
             tangents[arcs, e] = np.column_stack([-np.sin(angle), np.cos(angle)])  # counter-clockwise
         return tangents
 
-    def _find_joints(self) -> None:
-        """Set ``neighbour``, ``neighbour_end`` and ``surface`` (see the class docstring)."""
+    def _find_joints(self, smallest_linked_arc: float = 0.0) -> None:
+        """Set ``neighbour``, ``neighbour_end``, ``corner`` and ``surface`` (see the class docstring)."""
         n = len(self)
-        if n < 2:
+        if n == 0:
             return
         ends = self.end_points().reshape(2 * n, 2)
         is_open = ~self.caps.reshape(2 * n)
         candidates = np.flatnonzero(is_open)
-        if candidates.size < 2:
-            return
-        scale = JOINT_TOLERANCE * (1.0 + float(np.abs(ends[candidates]).max()) * 1e-3)
-        pairs = cKDTree(ends[candidates]).query_pairs(scale, output_type="ndarray")
+        tolerance = JOINT_TOLERANCE * (1.0 + float(np.abs(ends).max()))
+        if candidates.size >= 2:
+            pairs = cKDTree(ends[candidates]).query_pairs(tolerance, output_type="ndarray")
+        else:
+            pairs = np.zeros((0, 2), dtype=np.int64)
         a, b = candidates[pairs[:, 0]], candidates[pairs[:, 1]]
         shared = np.concatenate([a, b])
         if shared.size != np.unique(shared).size:
             point = ends[np.bincount(shared).argmax()]
             raise ValueError(f"more than two open wall ends meet at ({point[0]:.6g}, {point[1]:.6g}) m: a joint "
                              "joins exactly two walls (cap the other ends, end_caps=(True, ...))")
+        dangling = np.setdiff1d(candidates, shared)
+        if dangling.size:
+            k = int(dangling[0])
+            warnings.warn(f"wall {k // 2} has an open {'end' if k % 2 else 'start'} at ({ends[k, 0]:.6g}, "
+                          f"{ends[k, 1]:.6g}) m that joins no other wall (within {tolerance:.2g} m): a disc past it "
+                          "touches nothing there; cap it (end_caps) or join it to the next wall", stacklevel=3)
         wall_a, end_a, wall_b, end_b = a // 2, a % 2, b // 2, b % 2
         self.neighbour[wall_a, end_a], self.neighbour_end[wall_a, end_a] = wall_b, end_b
         self.neighbour[wall_b, end_b], self.neighbour_end[wall_b, end_b] = wall_a, end_a
-        # one surface: head to tail, same side and material, and smooth or (one-sided) convex
+        # walk from wall a into wall b through the joint: the direction out of a, the direction
+        # into b, and the free side's sign seen along that walk (a wall walked backwards, entered
+        # or left through its start, has its free side on the other hand)
         tangents = self.end_tangents()
-        head_to_tail = end_a != end_b
-        into = np.where(end_a == 1, wall_a, wall_b)  # the wall walked out of at its end ...
-        out = np.where(end_a == 1, wall_b, wall_a)  # ... into the next one at its start
-        turn = tangents[into, 1, 0] * tangents[out, 0, 1] - tangents[into, 1, 1] * tangents[out, 0, 0]
-        side = self.side[into]
-        smooth = np.abs(turn) <= TANGENT_TOLERANCE
-        convex = (side != 0.0) & (side * turn < 0.0)
-        same = ((self.side[into] == self.side[out]) & (self.kn[into] == self.kn[out]) & (self.ks[into] == self.ks[out])
-                & (self.tan_friction[into] == self.tan_friction[out]))
-        link = head_to_tail & same & (smooth | convex)
+        leaving = np.where(end_a == 1, 1.0, -1.0)
+        entering = np.where(end_b == 0, 1.0, -1.0)
+        out_of_a = leaving[:, None] * tangents[wall_a, end_a]
+        into_b = entering[:, None] * tangents[wall_b, end_b]
+        side_a, side_b = leaving * self.side[wall_a], entering * self.side[wall_b]
+        turn = out_of_a[:, 0] * into_b[:, 1] - out_of_a[:, 1] * into_b[:, 0]  # > 0: turning left
+        smooth = (np.abs(turn) <= TANGENT_TOLERANCE) & (np.einsum("ij,ij->i", out_of_a, into_b) > 0.0)
+        one_sided = (side_a != 0.0) & (side_a == side_b)
+        convex = one_sided & (side_a * turn < 0.0) & ~smooth  # the free side outside the turn
+        concave = one_sided & ~convex & ~smooth
+        # a corner point is touchable unless it lies inside a solid bed (a concave corner)
+        self.corner[wall_a, end_a] = self.corner[wall_b, end_b] = ~concave
+        same = ((side_a == side_b) & (self.kn[wall_a] == self.kn[wall_b]) & (self.ks[wall_a] == self.ks[wall_b])
+                & (self.tan_friction[wall_a] == self.tan_friction[wall_b]))
+        # one contact per surface holds while a disc cannot touch two of its parts at once: no arc
+        # whose concave side is free and tighter than the largest disc
+        tight = (self.kind == 1) & (self.side >= 0.0) & (self.p1[:, 0] < smallest_linked_arc)
+        link = same & (smooth | convex) & ~tight[wall_a] & ~tight[wall_b]
         parent = np.arange(n)
 
         def root(k: int) -> int:
@@ -304,12 +331,29 @@ class WallArrays:
                 k = parent[k]
             return k
 
-        for i, j in zip(into[link].tolist(), out[link].tolist(), strict=True):  # once per joint, at construction
+        for i, j in zip(wall_a[link].tolist(), wall_b[link].tolist(), strict=True):  # once per joint, at construction
             ri, rj = root(i), root(j)
             parent[max(ri, rj)] = min(ri, rj)
         roots = np.array([root(k) for k in range(n)])
         _, self.surface = np.unique(roots, return_inverse=True)
         self.surface = self.surface.astype(np.int64)
+
+    def _signed_side(self, points: np.ndarray, wall: np.ndarray) -> np.ndarray:
+        """Signed distance [m] of each point from the supporting line (segment) or circle (arc) of a
+        one-sided ``wall``, > 0 on its free side (0 for a two-sided wall)."""
+        side = self.side[wall]
+        signed = np.zeros(len(wall))
+        is_arc = self.kind[wall] == 1
+        rows = np.flatnonzero(~is_arc)
+        if rows.size:
+            d = self.p1[wall[rows]] - self.p0[wall[rows]]
+            free = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
+            signed[rows] = side[rows] * np.einsum("ij,ij->i", points[rows] - self.p0[wall[rows]], free)
+        rows = np.flatnonzero(is_arc)
+        if rows.size:
+            rho = np.hypot(*(points[rows] - self.p0[wall[rows]]).T)
+            signed[rows] = side[rows] * (self.p1[wall[rows], 0] - rho)
+        return signed
 
     def _beyond_end(self, points: np.ndarray, wall: np.ndarray, end: np.ndarray) -> np.ndarray:
         """True where a point lies beyond end ``end`` (0 start, 1 end) of ``wall``: past the segment's
@@ -336,7 +380,7 @@ class WallArrays:
         """True where the point lies beyond a joined end ``end`` of ``wall`` *and* beyond the joined
         end of its neighbour (the corner's wedge), and ``wall`` is the lower-indexed of the two."""
         other = self.neighbour[wall, end]
-        owns = (other >= 0) & (wall < other)
+        owns = (other >= 0) & (wall < other) & self.corner[wall, end]
         rows = np.flatnonzero(owns)
         if rows.size:
             owns[rows] = self._beyond_end(points[rows], other[rows], self.neighbour_end[wall[rows], end[rows]])
@@ -393,8 +437,17 @@ class WallArrays:
             # within the span; or just past an open end (a joint of a profile) but deeper below
             # the surface than it is past the end: a disc sinking at a joint stays on the surface.
             # Past a capped end (the far end of a bed) a disc falls off as past a thin wall.
-            open_end_near = np.where(t < 0.0, ~self.caps[wall[candidates], 0], ~self.caps[wall[candidates], 1])
-            use = (beyond == 0.0) | ((signed < 0.0) & (beyond <= -signed) & open_end_near)
+            near_end = (t > 1.0).astype(np.int64)
+            open_end_near = ~self.caps[wall[candidates], near_end]
+            sunk = (signed < 0.0) & (beyond <= -signed) & open_end_near
+            rows = np.flatnonzero(sunk)
+            if rows.size:  # ... and on the solid side of the neighbour too (not in free space above it)
+                other = self.neighbour[wall[candidates[rows]], near_end[rows]]
+                joined = np.flatnonzero(other >= 0)
+                below = np.ones(rows.size, dtype=bool)
+                below[joined] = self._signed_side(points[candidates[rows[joined]]], other[joined]) < 0.0
+                sunk[rows] = below
+            use = (beyond == 0.0) | sunk
             rows = candidates[use]
             normal[rows] = free[use]
             distance[rows] = capped[rows] = signed[use]

@@ -166,7 +166,7 @@ def test_wall_distance_twin_matches_wall_arrays(x, y, profile):
     distance, normal, capped = walls.distance_and_gap(np.tile([x, y], (len(walls), 1)), index)
     for k in index:
         d, n_x, n_y, c = compiled.wall_distance(x, y, k, walls.kind, walls.p0, walls.p1, walls.angle0, walls.span,
-                                                walls.caps, walls.side, walls.neighbour, walls.neighbour_end)
+                                                walls.caps, walls.side, walls.neighbour, walls.neighbour_end, walls.corner)
         assert c == pytest.approx(capped[k], abs=1e-12), (k, x, y)
         if math.isinf(distance[k]):
             assert math.isinf(d), (k, x, y)

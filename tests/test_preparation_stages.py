@@ -80,3 +80,45 @@ def test_assigned_damping_and_integrator_are_checked():
     sim.damping = NoDamping()
     sim.integrator = VelocityVerlet()
     sim.run(steps=2)
+
+
+def test_a_change_that_changes_nothing_leaves_the_run_as_it_was():
+    """set_friction to the same angles, VelocityVerlet: the restart re-evaluates the forces at the
+    same positions, with no shear increment (it added one step's dU_s: F_s -180.8 -> -164.8 N)."""
+    runs = []
+    for touch in (False, True):
+        rock = Material(density=2500.0, kn=1e7, ks=1e7, friction_deg=45.0)
+        floor = Segment((-5.0, 0.0), (5.0, 0.0), rock)
+        # kicked sideways, the disc sticks and its shear spring oscillates (no sliding)
+        sim = Simulation([Disc(0.1, rock, position=(0.0, 0.0999), velocity=(0.02, 0.0))], [floor],
+                         ContactModel(LinearElastic(), Coulomb()), integrator=VelocityVerlet())
+        sim.run(steps=37)
+        if touch:
+            sim.set_friction(45.0, 45.0)
+        sim.run(steps=5)
+        runs.append((sim.contacts.shear_force.copy(), sim.bodies.position.copy(), sim.energy.residual))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+
+
+@pytest.mark.parametrize("tangential", [Coulomb(), Frictionless()])
+def test_removing_one_wall_keeps_the_contacts_with_the_others(tangential):
+    """Deleting a wall far from a disc sliding on the floor: its floor contact goes on (same shear
+    spring, no energy booked as lost; before, the contact restarted and its 0.025 J of stored
+    energy was booked as dissipated while still stored)."""
+    runs = []
+    for remove in (False, True):
+        rock = Material(density=2500.0, kn=1e7, ks=1e7, friction_deg=30.0)
+        walls = [Segment((-5.0, 0.0), (5.0, 0.0), rock), Segment((3.0, 0.0), (3.0, 2.0), rock)]
+        sim = Simulation([Disc(0.1, rock, position=(0.0, 0.0999), velocity=(0.5, 0.0))], walls,
+                         ContactModel(LinearElastic(), tangential))
+        sim.run(steps=2000)
+        if remove:
+            sim.remove_walls([1])
+        sim.run(steps=20)
+        runs.append(sim)
+    kept, removed = runs
+    np.testing.assert_array_equal(removed.bodies.position, kept.bodies.position)
+    np.testing.assert_array_equal(removed.contacts.shear_force, kept.contacts.shear_force)
+    assert removed.energy.dissipated_normal == pytest.approx(kept.energy.dissipated_normal, abs=1e-12)
+    assert removed.energy.residual == pytest.approx(kept.energy.residual, abs=1e-9)

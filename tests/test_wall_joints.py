@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearElastic
-from pydem_edu import Disc, Material, Segment, Simulation, slope_arc_flat
+from pydem_edu import Arc, Disc, Material, Segment, Simulation, slope_arc_flat
 from pydem_edu.walls import WallArrays
 
 ROCK = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=25.0)
@@ -146,3 +146,91 @@ def test_disc_in_a_concave_corner_touches_both_walls(kernel):
     m = ROCK.density * math.pi * R * R
     assert contacts.normal_force.sum() * math.cos(math.radians(45.0)) == pytest.approx(m * G, rel=0.02)
     assert abs(sim.bodies.position[0, 0]) < 1e-6
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+@pytest.mark.parametrize("behind", [0.5, 1.5, 3.0])
+def test_a_steep_slope_below_a_ledge_makes_no_contact_in_free_space(kernel, behind):
+    """Below a ledge, a 60 deg slope: a disc resting on the ledge lies under the slope's extended
+    line, past its open top end; it touches the ledge only (it was given a 1.45 m overlap with the
+    slope, and small_avalanche(slope_deg=50) could not be built)."""
+    walls = slope_arc_flat(60.0, 10.0, 3.0, 20.0, BED, back_length=5.0)
+    corner = walls[0].end
+    disc = Disc(R, ROCK, position=(corner[0] - behind, corner[1] + R - 1e-5))
+    sim = Simulation([disc], walls, ContactModel(LinearElastic(), Frictionless()), gravity=(0.0, 0.0), kernel=kernel)
+    sim.step()
+    assert sim.contacts.wall.tolist() == [0]
+    assert sim.contacts.overlap[0] == pytest.approx(1e-5, rel=1e-3)
+
+
+def test_small_avalanche_builds_on_steeper_slopes():
+    from pydem_edu.scenarios.small_avalanche import small_avalanche
+
+    for slope in (50.0, 60.0):
+        assert len(small_avalanche(slope_deg=slope).bodies) > 0
+
+
+def test_a_profile_walked_backwards_is_one_surface():
+    """Surfaces do not depend on the direction the walls were given in (an Arc always runs
+    counter-clockwise): the slope/arc/flat profile from right to left is one surface too."""
+    slope, arc, flat = slope_arc_flat(45.0, 6.0, 3.0, 20.0, BED)
+    backwards = [Segment(flat.end, flat.start, BED, end_caps=(True, False), side="right"),
+                 Arc(arc.center, arc.radius, arc.start_deg, arc.start_deg + arc.span_deg, BED, end_caps=(False, False),
+                     side="inside"),
+                 Segment(slope.end, slope.start, BED, end_caps=(False, True), side="right")]
+    assert WallArrays.from_walls(backwards).surface.tolist() == [0, 0, 0]
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_a_fillet_tighter_than_the_disc_leaves_two_contacts(kernel):
+    """A 5 cm arc joining a 45 deg slope to the flat, under a 0.3 m disc: the disc rests on both
+    planes, each pushing m g / (2 cos 22.5 deg) = 0.541 m g (one contact per surface would keep
+    only the larger one and flip between them)."""
+    from pydem_edu import CundallLocalDamping
+
+    walls = slope_arc_flat(45.0, 2.0, 0.05, 3.0, BED)
+    bisector = np.array([math.sin(math.radians(22.5)), math.cos(math.radians(22.5))])
+    corner = np.array([walls[0].end[0] + walls[0].end[1], 0.0])
+    start = corner + (R + 1e-4) / math.sin(math.radians(67.5)) * bisector
+    sim = Simulation([Disc(R, ROCK, position=start)], walls, ContactModel(LinearElastic(), Frictionless()),
+                     gravity=tuple(-G * bisector), damping=CundallLocalDamping(0.5), kernel=kernel)
+    sim.run(duration=1.0)
+    m = ROCK.density * math.pi * R * R
+    assert sorted(sim.contacts.wall.tolist()) == [0, 2]
+    assert sim.contacts.normal_force / (m * G) == pytest.approx([0.541, 0.541], abs=1e-3)
+
+
+@pytest.mark.parametrize("offset", [1e-8, 1e-6])
+def test_a_joint_is_found_when_its_ends_differ_by_rounding(offset):
+    """The ledge's end 1e-8 or 1e-6 m off the slope's top (typed or float32 coordinates): still one
+    joint, and a disc thrown at the corner bounces back (it went into the bed)."""
+    walls, corner = _ledge_profile()
+    ledge = walls[0]
+    walls[0] = Segment(ledge.start, ledge.end + np.array([offset, -offset]), BED, end_caps=(True, False), side="left")
+    assert WallArrays.from_walls(walls).neighbour[0].tolist() == [-1, 1]
+    direction = np.array([math.cos(math.radians(67.5)), math.sin(math.radians(67.5))])
+    disc = Disc(R, ROCK, position=corner + (R + 0.2) * direction, velocity=-1.0 * direction)
+    sim = Simulation([disc], walls, ContactModel(LinearElastic(), Frictionless()), gravity=(0.0, 0.0))
+    sim.run(duration=0.6)
+    assert sim.bodies.velocity[0] @ direction == pytest.approx(1.0, rel=1e-3)
+
+
+def test_an_open_end_that_joins_nothing_is_warned_about():
+    with pytest.warns(UserWarning, match=r"wall 0 has an open end at \(1, 0\) m that joins no other wall"):
+        WallArrays.from_walls([Segment((0.0, 0.0), (1.0, 0.0), BED, end_caps=(True, False))])
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_a_disc_sunk_at_a_concave_corner_is_pushed_out(kernel):
+    """A disc driven below the bottom of a V bed (centre inside the solid): every contact pushes it
+    back towards the free side (a corner contact there pointed into the solid)."""
+    left = Segment((-2.0, 2.0), (0.0, 0.0), BED, side="left", end_caps=(True, False))
+    right = Segment((0.0, 0.0), (2.0, 2.0), BED, side="left", end_caps=(False, True))
+    sim = Simulation([Disc(R, ROCK, position=(0.0, 1.0))], [left, right], ContactModel(LinearElastic(), Frictionless()),
+                     gravity=(0.0, 0.0), kernel=kernel, max_overlap_fraction=2.0)
+    sim.bodies.position[0] = (0.01, -0.05)
+    sim._neighbours.invalidate()
+    sim.step()
+    contacts = sim.contacts
+    assert len(contacts) >= 1
+    assert np.all(contacts.normal[:, 1] > 0.5), contacts.normal

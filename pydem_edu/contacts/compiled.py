@@ -122,16 +122,27 @@ def _beyond_end(px, py, w, end, kind, p0, p1, angle0, span):
 
 
 @njit(cache=True)
-def _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end):
+def _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner):
     """True past an open end, unless the point is in the wedge of a joint corner that ``w`` owns."""
     other = neighbour[w, end]
-    if other < 0 or other < w:
+    if other < 0 or other < w or not corner[w, end]:
         return True
     return not _beyond_end(px, py, other, neighbour_end[w, end], kind, p0, p1, angle0, span)
 
 
 @njit(cache=True)
-def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end):
+def _signed_side(px, py, w, kind, p0, p1, side):
+    """Compiled :meth:`~pydem_edu.walls.WallArrays._signed_side` for one point and wall ``w``."""
+    if kind[w] == 0:
+        dx = p1[w, 0] - p0[w, 0]
+        dy = p1[w, 1] - p0[w, 1]
+        length = math.hypot(dx, dy)
+        return side[w] * ((px - p0[w, 0]) * -dy + (py - p0[w, 1]) * dx) / length
+    return side[w] * (p1[w, 0] - math.hypot(px - p0[w, 0], py - p0[w, 1]))
+
+
+@njit(cache=True)
+def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end, corner):
     """Compiled :meth:`~pydem_edu.walls.WallArrays.distance_and_gap` for one point and wall ``w``:
     (distance with open ends, n_x, n_y, distance with every end capped)."""
     if kind[w] == 0:  # segment from p0 to p1
@@ -142,9 +153,9 @@ def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, 
         s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
         open_end = False
         if s < 0.0 and not caps[w, 0]:
-            open_end = _open_end(px, py, w, 0, kind, p0, p1, angle0, span, neighbour, neighbour_end)
+            open_end = _open_end(px, py, w, 0, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner)
         elif s > 1.0 and not caps[w, 1]:
-            open_end = _open_end(px, py, w, 1, kind, p0, p1, angle0, span, neighbour, neighbour_end)
+            open_end = _open_end(px, py, w, 1, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner)
         t = min(max(s, 0.0), 1.0)
         ox = px - (p0x + t * dx)
         oy = py - (p0y + t * dy)
@@ -158,8 +169,11 @@ def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, 
             free_y = side[w] * dx / length
             signed = (px - p0x) * free_x + (py - p0y) * free_y
             beyond = max(max(-s, s - 1.0), 0.0) * length
-            open_end_near = (not caps[w, 0]) if s < 0.0 else (not caps[w, 1])
-            if beyond == 0.0 or (signed < 0.0 and beyond <= -signed and open_end_near):
+            near_end = 1 if s > 1.0 else 0
+            sunk = signed < 0.0 and beyond <= -signed and not caps[w, near_end]
+            if sunk and neighbour[w, near_end] >= 0:  # ... and on the neighbour's solid side too
+                sunk = _signed_side(px, py, neighbour[w, near_end], kind, p0, p1, side) < 0.0
+            if beyond == 0.0 or sunk:
                 return signed, free_x, free_y, signed
         return (np.inf if open_end else capped), n_x, n_y, capped
     # arc: centre p0, radius p1x, from angle0 over span [rad]
@@ -185,7 +199,7 @@ def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, 
         cy = e0y if nearer0 else e1y
         end = 0 if nearer0 else 1
         if not caps[w, end]:
-            open_end = _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end)
+            open_end = _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner)
     ox = px - cx
     oy = py - cy
     capped = math.hypot(ox, oy)
@@ -198,7 +212,7 @@ def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, 
 
 @njit(cache=True)
 def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0, span, caps, side, neighbour,
-               neighbour_end, signed):
+               neighbour_end, corner, signed):
     """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_walls`:
     (runs in contact, overlap, n_x, n_y, wall touched, signed overlap of every run)."""
     n_runs = run_start.shape[0]
@@ -217,7 +231,7 @@ def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0
         for i in range(run_start[k], stop):
             w = row_wall[i]
             distance, n_x, n_y, capped = wall_distance(x[disc], y[disc], w, kind, p0, p1, angle0, span, caps, side,
-                                                       neighbour, neighbour_end)
+                                                       neighbour, neighbour_end, corner)
             u = radius[k] - distance
             if u > best:
                 best = u
