@@ -187,6 +187,9 @@ class WallArrays:
     The corner point of a joint: a disc whose centre lies beyond the joined ends of both walls
     (in the wedge between their normals, above a convex corner) touches the corner point itself;
     the wall of the two with the lower index reports that contact, so it exists once.
+    ``corner[k, e]`` says whether that point is touchable: not at a concave corner of a solid bed,
+    where the wedge lies inside the solid.  Walls may be given in either direction (an Arc always
+    runs counter-clockwise): a joint compares the free sides seen walking through it.
     """
 
     kind: np.ndarray
