@@ -397,33 +397,36 @@ class WallArrays:
         is False (the broad phase: a disc near the end of a wall must stay a candidate), or the
         point lies in the wedge of a joint's corner that this wall owns (see the class docstring).
         """
-        distance, normal, capped = self.distance_and_gap(points, wall)
+        distance, normal, capped = self.distance_and_gap(points, wall, open_ends)
         return (distance if open_ends else capped), normal
 
-    def distance_and_gap(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def distance_and_gap(self, points: np.ndarray, wall: np.ndarray,
+                         open_ends: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(distance with open ends [m], unit normal, distance with every end capped [m]) per row.
 
         The capped distance is finite everywhere: the energy ledger uses it as the gap of a
-        contact that has just opened past a wall's end.
+        contact that has just opened past a wall's end.  ``open_ends=False`` (the broad phase,
+        which needs the capped distance only) skips the corners' ownership.
         """
         if not np.any(self.kind):  # segments only (the common case): no split
-            return self._segment(points, wall)
+            return self._segment(points, wall, open_ends)
         distance = np.full(len(wall), np.inf)
         capped = np.full(len(wall), np.inf)
         normal = np.zeros((len(wall), 2))
         is_arc = self.kind[wall] == 1
         for rows, function in ((np.flatnonzero(~is_arc), self._segment), (np.flatnonzero(is_arc), self._arc)):
             if rows.size:
-                distance[rows], normal[rows], capped[rows] = function(points[rows], wall[rows])
+                distance[rows], normal[rows], capped[rows] = function(points[rows], wall[rows], open_ends)
         return distance, normal, capped
 
-    def _segment(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _segment(self, points: np.ndarray, wall: np.ndarray,
+                 open_ends: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         start, end = self.p0[wall], self.p1[wall]
         direction = end - start
         s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
         open_end = ((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])
-        rows = np.flatnonzero(open_end)
-        if rows.size:  # the corner of a joint stays touchable, once
+        rows = np.flatnonzero(open_end) if open_ends else ()
+        if len(rows):  # the corner of a joint stays touchable, once
             open_end[rows] = ~self._owns_corner(points[rows], wall[rows], (s[rows] > 1.0).astype(np.int64))
         closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
         capped, normal = _distance_and_normal(points - closest)
@@ -456,7 +459,8 @@ class WallArrays:
             distance[rows] = capped[rows] = signed[use]
         return distance, normal, capped
 
-    def _arc(self, points: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _arc(self, points: np.ndarray, wall: np.ndarray,
+             open_ends: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         center, radius = self.p0[wall], self.p1[wall, 0]
         radial = points - center
         rho = np.hypot(radial[:, 0], radial[:, 1])
@@ -471,8 +475,8 @@ class WallArrays:
         end = np.where(nearer0[:, None], end0, end1)
         closest = np.where(within[:, None], on_circle, end)
         open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1])
-        rows = np.flatnonzero(open_end)
-        if rows.size:  # the corner of a joint stays touchable, once
+        rows = np.flatnonzero(open_end) if open_ends else ()
+        if len(rows):  # the corner of a joint stays touchable, once
             open_end[rows] = ~self._owns_corner(points[rows], wall[rows], (~nearer0[rows]).astype(np.int64))
         capped, normal = _distance_and_normal(points - closest)
         distance = np.where(open_end, np.inf, capped)

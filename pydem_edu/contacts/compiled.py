@@ -107,107 +107,135 @@ def disc_pairs(x, y, first, second, radius_sum, signed):
 
 
 @njit(cache=True)
-def _beyond_end(px, py, w, end, kind, p0, p1, angle0, span):
+def _beyond_end(px, py, kind, p0x, p0y, p1x, p1y, angle0, span, end):
     """Compiled :meth:`~pydem_edu.walls.WallArrays._beyond_end` for one point and one wall end."""
-    if kind[w] == 0:
-        dx = p1[w, 0] - p0[w, 0]
-        dy = p1[w, 1] - p0[w, 1]
-        s = ((px - p0[w, 0]) * dx + (py - p0[w, 1]) * dy) / (dx * dx + dy * dy)
+    if kind == 0:
+        dx = p1x - p0x
+        dy = p1y - p0y
+        s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
         return s < 0.0 if end == 0 else s > 1.0
-    relative = (math.atan2(py - p0[w, 1], px - p0[w, 0]) - angle0[w]) % (2.0 * np.pi)
-    if relative <= span[w]:
+    relative = (math.atan2(py - p0y, px - p0x) - angle0) % (2.0 * np.pi)
+    if relative <= span:
         return False
-    nearer_start = relative - span[w] > 0.5 * (2.0 * np.pi - span[w])
+    nearer_start = relative - span > 0.5 * (2.0 * np.pi - span)
     return nearer_start if end == 0 else not nearer_start
 
 
 @njit(cache=True)
-def _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner):
-    """True past an open end, unless the point is in the wedge of a joint corner that ``w`` owns."""
-    other = neighbour[w, end]
-    if other < 0 or other < w or not corner[w, end]:
-        return True
-    return not _beyond_end(px, py, other, neighbour_end[w, end], kind, p0, p1, angle0, span)
+def _signed_side(px, py, kind, p0x, p0y, p1x, p1y, side):
+    """Compiled :meth:`~pydem_edu.walls.WallArrays._signed_side` for one point and one wall."""
+    if kind == 0:
+        dx = p1x - p0x
+        dy = p1y - p0y
+        return side * ((px - p0x) * -dy + (py - p0y) * dx) / math.hypot(dx, dy)
+    return side * (p1x - math.hypot(px - p0x, py - p0y))
 
 
 @njit(cache=True)
-def _signed_side(px, py, w, kind, p0, p1, side):
-    """Compiled :meth:`~pydem_edu.walls.WallArrays._signed_side` for one point and wall ``w``."""
-    if kind[w] == 0:
-        dx = p1[w, 0] - p0[w, 0]
-        dy = p1[w, 1] - p0[w, 1]
-        length = math.hypot(dx, dy)
-        return side[w] * ((px - p0[w, 0]) * -dy + (py - p0[w, 1]) * dx) / length
-    return side[w] * (p1[w, 0] - math.hypot(px - p0[w, 0], py - p0[w, 1]))
+def _local_distance(px, py, kind, p0x, p0y, p1x, p1y, angle0, span, cap0, cap1, side, allow_sunk):
+    """One point and one wall, from the wall's own numbers (scalars: no arrays cross the call).
+
+    Returns (distance, n_x, n_y, capped distance, end, sunk).  ``end`` = -1: final.  Otherwise the
+    answer depends on the wall joined at that end (:func:`_at_joint` settles it): ``sunk`` False:
+    the point is past open end ``end``, the distance given is to the corner point (valid only if
+    this wall owns that corner); ``sunk`` True: a one-sided segment's signed distance for a point
+    sunk just past its open end (valid only if the point is on the neighbour's solid side too).
+    """
+    if kind == 0:  # segment from p0 to p1
+        dx = p1x - p0x
+        dy = p1y - p0y
+        s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
+        t = min(max(s, 0.0), 1.0)
+        ox = px - (p0x + t * dx)
+        oy = py - (p0y + t * dy)
+        capped = math.hypot(ox, oy)
+        safe = capped if capped > 0.0 else 1.0
+        if side != 0.0:  # one-sided: signed distance along the free side's normal
+            length = math.hypot(dx, dy)
+            free_x = side * -dy / length
+            free_y = side * dx / length
+            signed = (px - p0x) * free_x + (py - p0y) * free_y
+            beyond = max(max(-s, s - 1.0), 0.0) * length
+            if beyond == 0.0:
+                return signed, free_x, free_y, signed, -1, False
+            near_end = 1 if s > 1.0 else 0
+            open_near = (not cap1) if near_end == 1 else (not cap0)
+            if allow_sunk and signed < 0.0 and beyond <= -signed and open_near:
+                return signed, free_x, free_y, signed, near_end, True
+        end = -1
+        if s < 0.0 and not cap0:
+            end = 0
+        elif s > 1.0 and not cap1:
+            end = 1
+        return capped, ox / safe, oy / safe, capped, end, False
+    # arc: centre p0, radius p1x, from angle0 over span [rad]
+    radius = p1x
+    rx = px - p0x
+    ry = py - p0y
+    rho = math.hypot(rx, ry)
+    relative = (math.atan2(ry, rx) - angle0) % (2.0 * np.pi)
+    end = -1
+    if relative <= span:
+        if side != 0.0 and rho > 0.0:  # inside free (+1): distance R - rho, normal to the centre
+            d = side * (radius - rho)
+            return d, -side * rx / rho, -side * ry / rho, d, -1, False
+        scale = radius / (rho if rho > 0.0 else 1.0)
+        cx = p0x + rx * scale
+        cy = p0y + ry * scale
+    else:
+        a1 = angle0 + span
+        e0x = p0x + radius * math.cos(angle0)
+        e0y = p0y + radius * math.sin(angle0)
+        e1x = p0x + radius * math.cos(a1)
+        e1y = p0y + radius * math.sin(a1)
+        nearer0 = (px - e0x) ** 2 + (py - e0y) ** 2 <= (px - e1x) ** 2 + (py - e1y) ** 2
+        cx = e0x if nearer0 else e1x
+        cy = e0y if nearer0 else e1y
+        if nearer0 and not cap0:
+            end = 0
+        elif not nearer0 and not cap1:
+            end = 1
+    ox = px - cx
+    oy = py - cy
+    capped = math.hypot(ox, oy)
+    safe = capped if capped > 0.0 else 1.0
+    return capped, ox / safe, oy / safe, capped, end, False
+
+
+@njit(cache=True)
+def _at_joint(px, py, w, result, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end, corner):
+    """Settle a :func:`_local_distance` result that depends on the wall joined to ``w`` (the rare rows)."""
+    distance, n_x, n_y, capped, end, sunk = result
+    if sunk:
+        other = neighbour[w, end]
+        if other < 0 or _signed_side(px, py, kind[other], p0[other, 0], p0[other, 1], p1[other, 0], p1[other, 1],
+                                     side[other]) < 0.0:
+            return distance, n_x, n_y, capped
+        distance, n_x, n_y, capped, end, sunk = _local_distance(
+            px, py, kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1], angle0[w], span[w], caps[w, 0], caps[w, 1],
+            side[w], False)
+        if end < 0:
+            return distance, n_x, n_y, capped
+    # past open end `end`: the corner point, if this wall owns the joint's corner and the point is
+    # beyond the neighbour's joined end too (the corner's wedge)
+    other = neighbour[w, end]
+    if other > w and corner[w, end]:
+        e = neighbour_end[w, end]
+        if _beyond_end(px, py, kind[other], p0[other, 0], p0[other, 1], p1[other, 0], p1[other, 1], angle0[other],
+                       span[other], e):
+            return capped, n_x, n_y, capped
+    return np.inf, n_x, n_y, capped
 
 
 @njit(cache=True)
 def wall_distance(px, py, w, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end, corner):
     """Compiled :meth:`~pydem_edu.walls.WallArrays.distance_and_gap` for one point and wall ``w``:
     (distance with open ends, n_x, n_y, distance with every end capped)."""
-    if kind[w] == 0:  # segment from p0 to p1
-        p0x = p0[w, 0]
-        p0y = p0[w, 1]
-        dx = p1[w, 0] - p0x
-        dy = p1[w, 1] - p0y
-        s = ((px - p0x) * dx + (py - p0y) * dy) / (dx * dx + dy * dy)
-        open_end = False
-        if s < 0.0 and not caps[w, 0]:
-            open_end = _open_end(px, py, w, 0, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner)
-        elif s > 1.0 and not caps[w, 1]:
-            open_end = _open_end(px, py, w, 1, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner)
-        t = min(max(s, 0.0), 1.0)
-        ox = px - (p0x + t * dx)
-        oy = py - (p0y + t * dy)
-        capped = math.hypot(ox, oy)
-        safe = capped if capped > 0.0 else 1.0
-        n_x = ox / safe
-        n_y = oy / safe
-        if side[w] != 0.0:  # one-sided: signed distance along the free side's normal
-            length = math.hypot(dx, dy)
-            free_x = side[w] * -dy / length
-            free_y = side[w] * dx / length
-            signed = (px - p0x) * free_x + (py - p0y) * free_y
-            beyond = max(max(-s, s - 1.0), 0.0) * length
-            near_end = 1 if s > 1.0 else 0
-            sunk = signed < 0.0 and beyond <= -signed and not caps[w, near_end]
-            if sunk and neighbour[w, near_end] >= 0:  # ... and on the neighbour's solid side too
-                sunk = _signed_side(px, py, neighbour[w, near_end], kind, p0, p1, side) < 0.0
-            if beyond == 0.0 or sunk:
-                return signed, free_x, free_y, signed
-        return (np.inf if open_end else capped), n_x, n_y, capped
-    # arc: centre p0, radius p1x, from angle0 over span [rad]
-    radius = p1[w, 0]
-    rx = px - p0[w, 0]
-    ry = py - p0[w, 1]
-    rho = math.hypot(rx, ry)
-    relative = (math.atan2(ry, rx) - angle0[w]) % (2.0 * np.pi)
-    within = relative <= span[w]
-    open_end = False
-    if within:
-        scale = radius / (rho if rho > 0.0 else 1.0)
-        cx = p0[w, 0] + rx * scale
-        cy = p0[w, 1] + ry * scale
-    else:
-        a1 = angle0[w] + span[w]
-        e0x = p0[w, 0] + radius * math.cos(angle0[w])
-        e0y = p0[w, 1] + radius * math.sin(angle0[w])
-        e1x = p0[w, 0] + radius * math.cos(a1)
-        e1y = p0[w, 1] + radius * math.sin(a1)
-        nearer0 = (px - e0x) ** 2 + (py - e0y) ** 2 <= (px - e1x) ** 2 + (py - e1y) ** 2
-        cx = e0x if nearer0 else e1x
-        cy = e0y if nearer0 else e1y
-        end = 0 if nearer0 else 1
-        if not caps[w, end]:
-            open_end = _open_end(px, py, w, end, kind, p0, p1, angle0, span, neighbour, neighbour_end, corner)
-    ox = px - cx
-    oy = py - cy
-    capped = math.hypot(ox, oy)
-    safe = capped if capped > 0.0 else 1.0
-    if side[w] != 0.0 and within and rho > 0.0:  # inside free (+1): distance R - rho, normal to the centre
-        d = side[w] * (radius - rho)
-        return d, -side[w] * rx / rho, -side[w] * ry / rho, d
-    return (np.inf if open_end else capped), ox / safe, oy / safe, capped
+    result = _local_distance(px, py, kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1], angle0[w], span[w], caps[w, 0],
+                             caps[w, 1], side[w], True)
+    if result[4] < 0:
+        return result[0], result[1], result[2], result[3]
+    return _at_joint(px, py, w, result, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end, corner)
 
 
 @njit(cache=True)
@@ -223,6 +251,8 @@ def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0
     for k in range(n_runs):
         stop = run_start[k + 1] if k + 1 < n_runs else n_rows
         disc = row_disc[run_start[k]]
+        px = x[disc]
+        py = y[disc]
         best = -np.inf
         best_gap = -np.inf
         best_x = 0.0
@@ -230,7 +260,12 @@ def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0
         best_wall = -1
         for i in range(run_start[k], stop):
             w = row_wall[i]
-            distance, n_x, n_y, capped = wall_distance(x[disc], y[disc], w, kind, p0, p1, angle0, span, caps, side,
+            result = _local_distance(px, py, kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1], angle0[w], span[w],
+                                     caps[w, 0], caps[w, 1], side[w], True)
+            if result[4] < 0:
+                distance, n_x, n_y, capped = result[0], result[1], result[2], result[3]
+            else:
+                distance, n_x, n_y, capped = _at_joint(px, py, w, result, kind, p0, p1, angle0, span, caps, side,
                                                        neighbour, neighbour_end, corner)
             u = radius[k] - distance
             if u > best:
