@@ -10,11 +10,29 @@
 # %% [markdown]
 # # Tutorial 3 — Particle shape (paper §3.2, models 1–3, Figures 4 and 5)
 #
+# **Learning objectives**
+#
+# * run the same avalanche with the three particle shapes and compare their fronts and centres of
+#   mass;
+# * read the frictional work rate (Figure 5) from the energy ledger, and tell the energy friction
+#   took from the energy still kinetic when a run stops;
+# * see why shape matters through rolling: discs roll, pairs slide and pack.
+#
+# **Prerequisites**: tutorials 1 (contact laws) and 2 (the particle types, rolling against sliding).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 35 s; full version 12.7 min (models 1–3 from scratch, two at a time;
+# docs/results/tutorials.md).
+#
 # Models 1, 2 and 3 of Table 2 differ only in the particles' shape: A discs, B clumps (two discs
 # 1.2 R apart), C pairs of unequal discs; φm = δ = 25°, CR = 1 everywhere. The paper finds that
-# the runout falls from A to C (L = 1196, 1123, 842 m) and that the frictional work is done where
-# the particles cannot roll: the more elongated the particles, the more they slide, the more
-# energy friction takes (Figure 5).
+# the runout falls from A to C (L = 1196, 1123, 842 m), and its Figure 5 shows *when* friction
+# does its work: the three frictional work rates grow alike, peak as the mass reaches the flat,
+# and then fall off fastest for C, whose pairs cannot roll and pack into a compact deposit, while
+# the discs roll on and go on dissipating slowly. The figure does not say that the more elongated
+# particles lose more to friction in all, and our paper-scale runs give about equal totals
+# (8.7, 7.4 and 8.7 GJ per metre of thickness for A, B and C): with CR = 1 friction is the only
+# sink, so it ends up taking nearly all of the potential energy the mass loses, whatever the shape.
 #
 # The quick version (the default) runs the same three shapes in `small_avalanche`, the paper's
 # set-up shrunk about twenty-fold (a few seconds each); `PYDEM_EDU_FULL=1` runs the paper's
@@ -54,11 +72,12 @@ if QUICK:
     runs = {f"type {kind}": run_to_rest(small_avalanche(n_rows=4, n_columns=12, particle_type=kind, CRd=1.0,
                                                         CRs=1.0))
             for kind in ("A", "B", "C")}
-    for name, (series, _) in runs.items():
+    for name, (series, sim) in runs.items():
         rate = np.gradient(series["friction"], series["time"])
         print(f"{name}: front {series['front'][-1]:5.1f} m, centre of mass {series['centre'][-1]:5.1f} m "
               f"after {series['time'][-1]:4.1f} s; "
-              f"friction took {series['friction'][-1] / 1e6:.2f} MJ (peak rate {rate.max() / 1e6:.2f} MW)")
+              f"friction took {series['friction'][-1] / 1e6:.2f} MJ (peak rate {rate.max() / 1e6:.2f} MW), "
+              f"still kinetic {sim.energy.kinetic / 1e6:.2f} MJ")
 else:
     from pydem_edu.io.runs import load_avalanche_run
     from pydem_edu.runs.table2 import run_table2
@@ -76,10 +95,19 @@ else:
 
 # %% [markdown]
 # In the small avalanche, as in the paper, the discs carry their mass furthest: a disc rolls, and
-# rolling costs no frictional work, so friction takes about half as much of their energy as it
-# takes from the clumps and pairs, which slide on the bed and on each other (the frictional work
-# rate of Figure 5 peaks higher for B and C). The pairs (C), the least able to roll, stop first and
-# shortest. With fifty particles the fronts are ragged: a few grains bounce ahead.
+# rolling costs no frictional work. The frictional work rate of Figure 5 peaks higher for B and C,
+# which slide on the bed and on each other. By the end, friction has taken about half as much
+# energy from the discs as from the clumps and pairs, but not because rolling saved them energy,
+# and not because it is still kinetic: the printout shows next to nothing still kinetic in any of
+# the three (0.02 MJ for the discs at 30 s). With CR = 1 there is no other sink, so in each run
+# friction took nearly all the potential energy the mass lost, and the discs simply have less to
+# lose: 48 discs have a little more than half the mass of 48 clumps or pairs (one 0.3 m disc
+# against two discs per particle; tutorial 2 prints the areas), and their layer, shorter along the
+# slope, starts a little lower. Per tonne, friction took about the same from all three shapes. At
+# paper scale the box is filled to the same porosity whatever the shape, so the masses are close
+# (A and C alike, B about 14 % lighter, since a clump's lens overlap counts once in its mass;
+# docs/concepts.md), and so are the totals (below). The pairs (C), the least able to roll, stop
+# first and shortest. With fifty particles the fronts are ragged: a few grains bounce ahead.
 #
 # At paper scale (the full version; the same runs as docs/results/table2.md) the order is the
 # paper's: L = 1281, 1147 and 804 m for A, B and C (paper 1196, 1123, 842). The total frictional
@@ -90,6 +118,10 @@ else:
 # and stop, while the discs roll on and dissipate slowly for another 20 s: the paper's Figure 5.
 # The window's velocity profile shows the paper's Figure 4: the pairs flow as a dense layer about
 # 3 m thick at a near-constant 47 m/s, the discs as a dilute, 30 m thick cloud.
+#
+# Reading the full version's deposit panel: the x axis starts at the foot of the arc (x = 0, where
+# the horizontal plane begins), but the L in the legend is Table 2's runout, measured from the
+# box's upslope corner at x = −383.2 m. A front drawn at x = 900 m is therefore L = 1283 m.
 
 # %%
 if QUICK:
@@ -123,5 +155,7 @@ else:
     print(f"figure: {OUT / '03_particle_shape.png'}; each model's own figures in {RUNS}/model1-3")
 
 # %% [markdown]
-# **Try it**: `small_avalanche(particle_type="A", particle_friction_deg=35)`: does more friction
-# stop discs? (Rolling discs hardly feel φm; tutorial 4 looks at friction.)
+# **Try it**: `small_avalanche(particle_type="A", particle_friction_deg=35, CRd=1.0, CRs=1.0)`: does
+# more friction stop discs? (Rolling discs hardly feel φm; tutorial 4 looks at friction.) Keep
+# `CRd=1.0, CRs=1.0` to compare with the runs above: without them `small_avalanche` takes its
+# defaults CRd = 0.5 and CRs = 0.3, and the impacts then dissipate energy too.

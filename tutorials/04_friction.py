@@ -10,14 +10,43 @@
 # %% [markdown]
 # # Tutorial 4 — Friction (paper §3.3, models 3–12, Figures 6 and 7)
 #
-# Models 3 to 9 raise the interparticle friction φm and the bed friction δ together, from 25° to
-# 35°; models 10–12 raise φm alone. The paper's surprise (Figure 7): the runout does *not* fall
-# steadily with friction. Above about 29°, particles lock into larger rigid blocks that slide over
-# a thin basal layer, the flow's velocity and its agitation ζ stop falling, and the runout even
-# grows again (model 8b against model 7).
+# **Learning objectives**
+#
+# * run a friction sweep and read two measures of runout apart: the front (L, F) and the centre of
+#   mass (G);
+# * compare the travel angle G with the friction angle, and know why a sliding block would give
+#   G = δ exactly;
+# * see which of the two friction angles, φm or δ, controls the flow.
+#
+# **Prerequisites**: tutorials 2 (rolling against sliding) and 3 (the avalanche, its front and the
+# shared runs of the full versions).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 40 s; full version 40 min (models 4–12 and 8b, two at a time, with model 3
+# reused from tutorial 3; docs/results/tutorials.md).
+#
+# Models 3 to 9 (and 8b) raise the interparticle friction φm and the bed friction δ together, from
+# 25° to 35°. Models 10 and 11 raise φm alone (30° and 35°, with δ = 25°); model 12 has φm = 35° and
+# δ = 30°. What the paper finds (§3.3, Figures 6 and 7):
+#
+# * The flow changes character. At 25° (model 3) the C-type pairs are entangled and slide as a
+#   dense layer about 3 m thick at a nearly constant velocity. More friction slows the grains at
+#   the bed, so the velocity varies more across the flow (from 10 m/s to more than 60 m/s at 35°),
+#   the flow becomes less dense and more than 15 m thick: a dilute, sheared flow. The coordination
+#   number ζ (contacts per particle, a measure of the flow's density) and the mean velocity V_m fall
+#   until about 29° and then stay level (ζ = 0.2, V_m = 43 m/s).
+# * The centre of mass stops only a little higher: the travel angle G rises slightly (31.9° to
+#   34.8°).
+# * The runout does *not* fall with friction, it rises: the spread of the velocities spreads the
+#   deposit (σ from 59 m to more than 90 m), so its front reaches further: L grows, not smoothly
+#   (842 m at 25°, 988 m at 32.5°, 870 m at 35°), and the Fahrböschung F = atan(H/L) falls (23.5° at
+#   25°, 20.3° at 32.5°). More friction, a longer runout: the front and the centre of mass tell
+#   different stories.
+# * Models 10 and 11 (more φm, same δ = 25°) come out close to model 3, and model 12 (δ = 30°) close
+#   to model 8 (φm = δ = 30°): the bed friction δ sets the flow, φm hardly matters.
 #
 # Quick version (the default): the same friction sweep in `small_avalanche` (C-type pairs, about
-# half a minute per friction angle). `PYDEM_EDU_FULL=1` runs the paper's models 3–12 and 8b through
+# ten seconds per friction angle). `PYDEM_EDU_FULL=1` runs the paper's models 3–12 and 8b through
 # `pydem-edu table2` (40 minutes on two cores, measured) and draws Figure 7 and the flows of Figure 6
 # from them; finished runs in `PYDEM_EDU_RUNS` are reused (tutorial 3 explains).
 
@@ -39,6 +68,16 @@ OUT.mkdir(parents=True, exist_ok=True)
 #
 # For each angle, the centre of the mass at rest, the front, and the work friction did. The
 # travel angle G of the centre of mass (as in Table 2) is atan(drop / run) of the centre's path.
+#
+# The right-hand panel draws the line G = friction angle for reference. It is the sliding block
+# behind Heim's ratio H/L: a rigid block sliding against a Coulomb friction coefficient tan δ loses
+# tan δ · m g cos θ per metre of path on a slope of angle θ, that is tan δ · m g per metre of
+# *horizontal* travel, whatever θ. It comes to rest when all the potential energy it lost has gone
+# into friction, m g H_G = tan δ · m g L_G for a drop H_G over a horizontal distance L_G, so
+# tan G = H_G / L_G = tan δ: for a block sliding from rest to rest, the travel angle of its centre
+# of mass equals the friction angle (neglecting the extra normal force, and friction, on the curved
+# part). A granular mass whose centre of mass has G below the line ran further than a sliding block
+# would; above it, less (the paper's G is above δ at 25° and below it at 35°).
 
 # %%
 if QUICK:
@@ -75,13 +114,17 @@ else:
             rows.append({"friction_deg": model.phi_m, "ours": ours, "paper": paper})
 
 # %% [markdown]
-# Read the figure against the paper's Figure 7. From 20° to 30° more friction makes the mass stop
-# higher: its centre travels less far and along a steeper line (G rises). In our runs of this
-# small avalanche (one packing, about 30 pairs) the centre ran further again at 35°, as the
-# paper's runout rises again above 29° where locked blocks of particles slide over a thin basal
-# layer. With so few particles one realization cannot tell that effect from scatter: add
-# `seed=` values to `small_avalanche` (or run `pydem-edu sweep` over `seed`) and look at the spread,
-# or run the full version, whose models 3-9 at paper scale are in docs/results/table2.md.
+# Read the figure against the paper's Figure 7, and keep the front and the centre of mass apart: the
+# paper's L and F measure the front, its G the centre of mass. In our runs of this small avalanche
+# (one packing, 30 pairs) neither follows the paper. The front falls with friction, from 38.7 m at
+# 20° to 22–24 m at 30° and 35°, where the paper's front runs further. The centre stops higher from
+# 20° to 25° (G rises from 25.7° to 30.1°), as the paper's does, but then runs further again at 30°
+# and 35° (G falls to 25.3° at 35°, well below the friction angle: further than a sliding block
+# would go), where the paper's centre stops a little higher with every degree. (The runs at 30°
+# and 35° are cut at 30 s before the rest criterion is met, so their centres may still creep.) With
+# so few particles one realization cannot tell a trend from scatter: add `seed=` values to
+# `small_avalanche` (or run `pydem-edu sweep` over `seed`) and look at the spread, or run the full
+# version, whose models 3-9 at paper scale are in docs/results/table2.md.
 #
 # At paper scale (the full version; the same runs as docs/results/table2.md) two of the paper's
 # findings come out and one does not:
@@ -99,6 +142,10 @@ else:
 #   grains thrown ahead, so this is scatter as much as physics (the paper's own L jumps by 60 m
 #   between 28° and 29°). Our coordination number ζ stays at 0.02–0.16 where the paper's falls from
 #   2.4 (docs/section3.md).
+#
+# In the full version's flows figure (`04_friction_flows.png`), as in tutorial 3, the L of the
+# legend is measured from the box's upslope corner (x = −383.2 m), while the x axis starts at the
+# foot of the arc.
 
 # %%
 if QUICK:
@@ -132,5 +179,6 @@ else:
           f"each model's own snapshots in {RUNS}")
 
 # %% [markdown]
-# **Try it**: keep δ = 25° and raise φm alone (models 10–12): does the bed or the grains' friction
-# matter more for how far the mass runs?
+# **Try it**: keep δ = 25° and raise φm alone (as models 10 and 11 do; model 12 raises δ to 30° as
+# well): does the bed or the grains' friction matter more for how far the mass runs? In the quick
+# version, `small_avalanche(..., particle_friction_deg=35, bed_friction_deg=25)`.

@@ -10,6 +10,20 @@
 # %% [markdown]
 # # Tutorial 5 — Restitution (paper §3.4, models 13–15, Figure 8)
 #
+# **Learning objectives**
+#
+# * lower the coefficients of rebound with the bed (CRs) and between grains (CRd) one at a time;
+# * follow where the energy goes with the ledger: friction against normal impacts;
+# * see why a lasting contact dissipates nothing through eqs 8–9, and what that means for a dense
+#   flow.
+#
+# **Prerequisites**: tutorials 1 (the hysteretic law, eqs 8–10) and 3 (the avalanche and the shared
+# runs of the full versions).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 15 s; full version 9.2 min (models 13–15, two at a time, with model 3 reused
+# from tutorial 3; docs/results/tutorials.md).
+#
 # Models 13, 14 and 15 lower the coefficients of rebound from 1 to 0.2: between particles (CRd,
 # model 13), with the bed (CRs, model 14), or both (model 15). The paper (§3.5): a low CRs shortens
 # the flow more than raising δ does, and CRd matters mainly when CRs < 1, where the grains can no
@@ -19,7 +33,8 @@
 # Quick version: the same four combinations in `small_avalanche` (C-type pairs).
 # `PYDEM_EDU_FULL=1` runs the paper's models 3, 13, 14 and 15 (`pydem-edu table2`, two at a time,
 # 4–10 minutes each on one core) and compares them; finished runs in `PYDEM_EDU_RUNS` are
-# reused (tutorial 3 explains).
+# reused (tutorial 3 explains; in the full figure, too, the legend's L is measured from the box's
+# upslope corner and the x axis from the foot of the arc).
 
 # %%
 import os
