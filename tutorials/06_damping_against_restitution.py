@@ -10,15 +10,37 @@
 # %% [markdown]
 # # Tutorial 6 — Damping against restitution
 #
+# **Learning objectives**
+#
+# * measure the drag that local damping puts on a grain in free flight, where no contact acts;
+# * show that one bounce cannot tell damping from restitution (the same (V_f/V_i)²);
+# * see how far apart the two are in a flow, and why: damping acts everywhere and all the time.
+#
+# **Prerequisites**: tutorial 1 (eqs 8–10 and one bounce) and tutorial 3 (the small avalanche).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 30 s; full version 1.8 min (χ = 0.03, 0.1 and 0.3 in a larger avalanche;
+# docs/results/tutorials.md).
+#
 # The paper's argument (sections 1 and 2): many DEM studies of avalanches dissipate energy with
 # Cundall's *local damping* (eq 7), a force opposing every body's motion,
 #
-# $$ F_d = -\chi\, |F|\, \mathrm{sign}(v), $$
+# $$ F_{d,k} = -\chi\, |F_k|\, \mathrm{sign}(V_k), \qquad k = x, y, $$
 #
-# applied per component to the resultant force F (and moment). It is meant for quasi-static
-# problems; in a flow it acts on *every* body at *every* step, also in free flight: a falling grain
-# accelerates at g(1 − χ) instead of g. Banton et al. dissipate energy only where it is lost in
+# applied per component to the resultant force F (and likewise to the moment). It is meant for
+# quasi-static problems; in a flow it acts on *every* body at *every* step, also in free flight: a
+# falling grain accelerates at g(1 − χ) instead of g. Banton et al. dissipate energy only where it is lost in
 # nature, in the contacts, with a coefficient of rebound CR (eqs 8–9).
+#
+# "Per component" matters: eq 7 takes, for k = x and for k = y separately, the k component of the
+# resultant and the sign of the k component of the body's velocity. So it is not Galilean
+# invariant: the velocity is measured against the fixed bed, and a grain carried along in a moving
+# mass is braked against every push of its neighbours, which the same contact forces would not do
+# seen from a frame moving with the mass (there the velocity, and its sign, are different). Nor is
+# it rotation invariant: a grain moving along x with a resultant along y is not damped at all
+# (χ|F_x| = 0 and sign(V_y) = 0), but turn the axes by 45° and both components of force and
+# velocity are nonzero, and it is, by χ|F|. A physical dissipation depends on neither the frame's
+# velocity nor its orientation.
 #
 # One bounce cannot tell them apart: without gravity, local damping turns an elastic impact into one
 # with (V_f/V_i)² = (1 − χ)/(1 + χ), exactly what `HystereticCR(CR=(1 − χ)/(1 + χ))` does. A flow
@@ -107,10 +129,25 @@ for chi in chis:
 # %% [markdown]
 # Damping acts on the grains in flight and on the whole flowing mass at every step, so the damped
 # mass is slower and stops shorter, for the same single-bounce loss. The larger χ, the larger the
-# difference: at χ = 0.3 much of the damped mass never leaves the slope (a damping force of 0.3 |F|
-# holds a grain on a 45° slope like extra friction). At χ = 0.03 (Crosta et al.) the drag in free
-# fall is 3 % of g, paid during the whole descent; the difference in the deposit is small in this
-# small, nearly elastic avalanche (its fastest grains reach the stop at the end of the run-out).
+# difference: at χ = 0.3 much of the damped mass never leaves the slope.
+#
+# That is not because a force of 0.3 |F| holds a grain the way friction does. One grain sliding
+# alone down the 45° slope feels a resultant (gravity, the bed's reaction and friction) pointing
+# down the slope, the way it moves; eq 7 takes χ|F_k| off each component, so the grain still
+# accelerates, at (1 − χ) times its undamped rate, and where the resultant vanishes so does the
+# damping. In a dense mass it is different. A grain's contact forces change from step to step as its
+# neighbours push it this way and that, so the components F_k of its resultant swing through large
+# values of either sign while their mean, which drives the grain down the slope, is small. The
+# damping χ|F_k| follows the size of those swings, not their mean, and always opposes the grain's
+# velocity: averaged over the fluctuations it is a resistance that does not depend on the speed,
+# like friction, and once it exceeds the mean driving force it holds the grains on the slope.
+#
+# At χ = 0.03 (Crosta et al.) the drag in free fall is only 3 % of g, but it is paid during the whole
+# descent, and the difference in the deposit is not small: in the full version the damped mass's
+# centre comes to rest at x = 9.2 m, against 14.5 m with the matching restitution
+# (docs/results/tutorials.md), 5.3 m shorter; in the quick version above, 10.8 m against 14.6 m. A
+# drag of 3 % of g takes a quarter (quick) to more than a third (full) off the distance the centre
+# travels beyond the foot of the arc.
 
 # %%
 figure, axes = plt.subplots(1, 3, figsize=(16, 4.5), layout="constrained")
@@ -120,17 +157,20 @@ axes[0].set_xlabel("time [s]")
 axes[0].set_ylabel("falling speed [m/s]")
 axes[0].set_title("Free fall: a = g(1 - chi)")
 axes[0].legend(fontsize=8)
-for k, (label, (t, centre_x, _)) in enumerate(runs.items()):
-    axes[1].plot(t, centre_x, color=f"C{k // 2}", ls="-" if "damping" in label else "--", label=label)
+# one hue per chi: dark for damping, light for the matching restitution (tab20 pairs them)
+colour = {label: plt.get_cmap("tab20")(k % 20) for k, label in enumerate(runs)}
+for label, (t, centre_x, _) in runs.items():
+    axes[1].plot(t, centre_x, color=colour[label], ls="-" if "damping" in label else "--", label=label)
 axes[1].set_xlabel("time [s]")
 axes[1].set_ylabel("x of the centre of the mass [m]")
-axes[1].set_title("The same avalanche: damping (solid) and restitution (dashed)")
+axes[1].set_title("The same avalanche: damping (solid, dark) and restitution (dashed, light)")
 axes[1].legend(fontsize=8)
 for k, (label, (_, _, centres)) in enumerate(runs.items()):
-    axes[2].scatter(centres[:, 0], centres[:, 1] + 3.0 * k, s=4, color=f"C{k // 2}", label=label)
+    axes[2].scatter(centres[:, 0], centres[:, 1] + 3.0 * k, s=6, color=colour[label],
+                    marker="o" if "damping" in label else "^", label=label)
 axes[2].set_xlabel("x [m]")
 axes[2].set_ylabel("y [m] (each deposit raised 3 m)")
-axes[2].set_title("Deposits at rest")
+axes[2].set_title("Deposits at rest: damping (circles), restitution (triangles)")
 axes[2].legend(fontsize=7)
 figure.savefig(OUT / "06_damping_against_restitution.png", dpi=110)
 print(f"figure: {OUT / '06_damping_against_restitution.png'}")

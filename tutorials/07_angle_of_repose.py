@@ -10,6 +10,19 @@
 # %% [markdown]
 # # Tutorial 7 — The angle of repose and the calibration of φm (paper §4.2)
 #
+# **Learning objectives**
+#
+# * build a heap by pouring grains from a hopper and measure its angle of repose;
+# * test the assumption behind the paper's calibration, that a larger φm gives a steeper heap;
+# * see why rolling, not sliding, sets the angle of rigid, nearly round grains.
+#
+# **Prerequisites**: tutorial 2 (the particle types, rolling against sliding); tutorial 8 uses the
+# materials calibrated here.
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 80 s; full version 20 min of wall time (13.3 min of CPU;
+# docs/results/tutorials.md).
+#
 # The laboratory materials of section 4 come with a measured angle of repose, not with a
 # microscopic friction angle φm. The paper sets φm so that a simulated pile has the measured angle:
 # φm = 28.5° gives 33.5° for the vestolen clumps (d/R = 1.2), φm = 26° gives 28° for glass discs.
@@ -50,8 +63,11 @@ for material in ("vestolen", "glass"):
 # %% [markdown]
 # Our heaps are flatter than the paper's at the same φm (docs/results/section4.md: 27.5° and 15.9°
 # with 400 particles). Discs roll: a pile of perfect discs in 2-D stands only as steep as its
-# rolling allows, whatever φm; the vestolen clumps cannot roll and stand steeper. The glass beads'
-# high restitution (CRd = 0.85) also keeps them bouncing down the flanks.
+# rolling allows, whatever φm. The vestolen clumps cannot roll *freely* as a disc does, since
+# turning a clump lifts its centre of mass, so they stand steeper (but see below: they can still
+# tip over). The glass beads' high restitution between particles also keeps them bouncing down the
+# flanks: CRd = 0.85 (e ≈ 0.92, measured for glass beads by Foerster et al. 1994) is our choice,
+# not the paper's, which gives no value of CRd (docs/section4.md).
 
 # %%
 for material, study in studies.items():
@@ -98,8 +114,15 @@ print(f"figure: {OUT / '07_repose_against_friction.png'}")
 # or three packings per angle, on 2026-12-14): 8.9° at φm = 5°, 15.6° at 10°, 21.5° at 15°, 24.7°
 # at 20°, 28.3° at 25°, and then 27.5°, 28.3° and 28.2° at 28.5°, 35° and 45°: a plateau at
 # about 28°. (Below it the heap stands steeper than φm: the clumps interlock.) Once the contacts
-# hardly slide, a heap of rigid, nearly round grains fails by rolling, which friction does not
-# resist, so its angle is set by the grains' shape and by how the heap is built, not by φm. The
+# hardly slide, the heap fails by rolling, which friction does not resist. That seems to contradict
+# "clumps cannot roll" above, but the two mean different things. A clump cannot roll *on and on*
+# like a disc; it can roll once, over its front disc, pivoting about that disc's contact, when the
+# overturning moment of its weight (and of the grains pushing from behind) about the contact wins
+# over the restoring one. On a plane, a clump with d/R = 1.2 lying on both its discs (S_f = 1.6)
+# tips over its lower disc once the incline passes atan(0.6 R / R) ≈ 31°, if friction holds it from
+# sliding first; on the bumpy flank of a heap the angle differs, but it is set by the same geometry.
+# The contact point does not slide while the clump pivots, so more φm does not stop it: the angle
+# is set by the grains' shape and by how the heap is built, not by φm. The
 # paper's 33.5° lies above our plateau: no φm gives it with our procedure. What PFC2D did
 # differently is not in the paper (the pile's construction and any damping in it are not
 # described); a rolling resistance, or grains less round, would raise the plateau. The quick

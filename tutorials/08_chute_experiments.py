@@ -10,6 +10,19 @@
 # %% [markdown]
 # # Tutorial 8 — The chute experiments 87, 97 and 117 (paper §4.3, Figures 9–12)
 #
+# **Learning objectives**
+#
+# * run the paper's three laboratory chutes with measured material parameters and no damping;
+# * measure a flow's leading and trailing edges, its run-out and its ejected particles;
+# * read what the comparison can and cannot show when the chute's dimensions are not in the paper.
+#
+# **Prerequisites**: tutorials 1 (the hysteretic law with CRs = Re²), 6 (why no damping) and 7 (the
+# materials and φm).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 45 s; full version 10.9 min (the three experiments at the paper's particle
+# numbers; docs/results/tutorials.md).
+#
 # Savage & Hutter (1991) and Hutter et al. (1995) released granular masses down a 10 cm wide chute:
 # an incline (50° or 60°), a curved part and a horizontal run-out. Banton et al. simulated three of
 # their experiments with the measured properties of the materials (Tables 3–5) and *no damping*:
@@ -21,6 +34,14 @@
 # | 117 | glass discs | drawing paper | 60° | 26° | 0.48² |
 #
 # The chute's dimensions are not in the paper; ours, and why, are in docs/section4.md.
+#
+# **How many particles in 2-D?** The experiments had about 50,000 (87), 67,000 (97) and 100,000
+# (117) grains in a chute 10 cm wide (Table 3). The paper's 2-D model stands for a slice along the
+# middle of the channel: 10 cm holds about 25 vestolen grains (4 mm) or 33 glass beads (3 mm) side by
+# side, so a slice one grain thick holds about 50,000 / 25 = 2000 grains for 87 (the paper takes
+# 1839), 67,000 / 25 ≈ 2700 for 97 (2740) and 100,000 / 33 ≈ 3000 for 117 (§4.2). The paper's
+# Table 5 gives 4042 for 117, a third more than its own estimate, without saying why; we take
+# Table 5's numbers (`pydem_edu/scenarios/chute.py`).
 #
 # Quick version: particles three times the size (nine times fewer), about 15 s each.
 # `PYDEM_EDU_FULL=1`: the paper's particle numbers (1839, 2740, 4042; four to six minutes each).
@@ -49,7 +70,7 @@ for name in ("exp87", "exp97", "exp117"):
     with (out / "timeseries.csv").open() as handle:
         table = list(csv.DictReader(handle))
     series = {key: [float(row[key]) for row in table] for key in table[0]}
-    results[name] = {"metrics": metrics, "series": series}
+    results[name] = {"metrics": metrics, "series": series, "stop_x": scenario.flat_length}
     print(f"{name}: {metrics['bodies']} particles; run-out {ours['runout_m']:.2f} m, deposit {ours['deposit_length_m']:.2f} m, "
           f"front on the flat after {ours['t_flat_s']:.2f} s, at rest after {ours['t_rest_s']:.2f} s; "
           f"ejected (touching nothing while flowing) {100 * ours['flowing_airborne_fraction']:.0f} %"
@@ -61,8 +82,22 @@ for name in ("exp87", "exp97", "exp117"):
 # on sandpaper, runs shorter, with an asymmetric deposit and many ejected particles; 117, glass
 # beads on a steeper incline, runs out furthest. Our glass discs roll on along the flat bed (a
 # perfect disc loses nothing by rolling) and reach the end of the run-out.
+#
+# The figure below is drawn like the paper's Figure 10 (leading and trailing edges against time),
+# but it has only our numerical edges. The paper's experimental edges (E.F., E.R.) exist only as
+# curves in its Figure 10, which we have not digitized, and our chute's dimensions are our own
+# choice, so there is nothing experimental to compare with here except the two times the text gives
+# for experiment 87 (the vertical lines). The grey dashed line is the end stop of the run-out: a
+# front that reaches it is held there, and its run-out is only a lower bound. (Each experiment's own
+# `08_exp*/edges.png` has no experimental edges either.)
 
 # %%
 figure = edges_comparison(results)
+ax = figure.axes[0]
+for stop in sorted({result["stop_x"] for result in results.values()}):  # one 3 m run-out in all three
+    ax.axhline(stop, color="0.3", lw=1.2, ls="--", label=f"end stop of the run-out (x = {stop:g} m)")
+ax.set_title("Leading and trailing edges, ours only (drawn as the paper's Figure 10; no experimental edges)",
+             fontsize=10)
+ax.legend(fontsize=8, ncol=2)
 figure.savefig(OUT / "08_edges.png", dpi=110)
 print(f"figure: {OUT / '08_edges.png'} (and 08_exp*/chute.png, edges.png)")
