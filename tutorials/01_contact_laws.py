@@ -10,6 +10,18 @@
 # %% [markdown]
 # # Tutorial 1 — Contact laws and one bounce
 #
+# **Learning objectives**
+#
+# * read a force–overlap loop: the area inside it is the energy one impact dissipates;
+# * see how eqs 8–9 (a force drop at the turning point) differ from a continuous hysteretic law and
+#   from a viscous dashpot that lose the same energy;
+# * measure eq 10, (V_f/V_i)² = CR, and know where it holds (an isolated impact, no gravity).
+#
+# **Prerequisites**: none; this is the first tutorial.
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 2 s; the full version (ten values of CR instead of four) has not been timed.
+#
 # Banton et al. (2009) replace the usual viscous damping of DEM by a *hysteretic* normal law: a
 # contact loads along the spring K_n (eq 8, dF_n = K_n dU_n) and unloads along the secant
 # F_n = CR K_n U_n (eq 9). The energy given back is CR times the energy stored, so one bounce returns
@@ -23,7 +35,7 @@
 # * `HystereticCR` (eqs 8–9): load along K_n, drop to the secant at the turning point, unload on it.
 # * `WaltonBraun`: the continuous twin: unload and reload along K_n / CR, no force drop.
 # * `LinearDashpot`: a spring and a viscous dashpot set for a restitution e; the loop is an ellipse-like
-#   curve, and (V_f/V_i)² = e².
+#   curve that ends in tension (the force is not clipped at zero), and (V_f/V_i)² = e².
 #
 # `QUICK = True` (the default) uses fewer CR values; set the environment variable
 # `PYDEM_EDU_FULL=1` for the full figure.
@@ -80,14 +92,19 @@ def force_overlap_loop(law):
 laws = {"LinearElastic": LinearElastic(), "HystereticCR(CR=0.3)": HystereticCR(CR=0.3),
         "WaltonBraun(CR=0.3)": WaltonBraun(CR=0.3), "LinearDashpot(e=0.3**0.5)": LinearDashpot(e=0.3**0.5)}
 loops = {name: force_overlap_loop(law) for name, law in laws.items()}
-for name, (_, _, ratio) in loops.items():
-    print(f"{name:28s} (V_f/V_i)^2 = {ratio:.4f}")
+for name, (_, force, ratio) in loops.items():
+    print(f"{name:28s} (V_f/V_i)^2 = {ratio:.4f}, smallest F_n during the contact {force.min() / 1e3:8.2f} kN per m")
 
 # %% [markdown]
 # The area inside each loop is the energy the contact dissipated. The hysteretic laws and the
 # dashpot set for e² = 0.3 lose the same 70 % of the impact energy, by different paths: the
 # hysteretic laws at the turning point and on a stiffer (Walton–Braun) or softer (secant) unloading
-# branch, the dashpot all along the loading and unloading.
+# branch, the dashpot all along the loading and unloading. The dashpot's loop ends below zero: as
+# the disc leaves, the overlap is small but still shrinking fast, so the damping term c_n dU_n/dt
+# outweighs the spring K_n U_n and the contact *pulls* on the disc for its last steps.
+# `LinearDashpot` does not clip the force at zero (neither does LAMMPS's `gran/hooke`): that is what
+# makes its restitution exactly e. A real contact cannot pull; a dashpot clipped at zero would
+# return a little more than e².
 #
 # ## (V_f/V_i)² against CR
 #

@@ -10,6 +10,18 @@
 # %% [markdown]
 # # Tutorial 2 — Bodies: disc, clump, cluster; rolling against sliding
 #
+# **Learning objectives**
+#
+# * build the paper's particle types A, B and C and compute their shape factor S_f;
+# * measure the acceleration of a rolling disc and of sliding clumps on an incline and compare them
+#   with the closed forms above;
+# * see why the ability to roll decides how far the paper's avalanches run (A > B > C).
+#
+# **Prerequisites**: tutorial 1 (the contact laws the bodies touch the incline with).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 2 s; the full version (1.5 s of motion instead of 0.6 s) has not been timed.
+#
 # The paper's three particle types (section 3.2, Figure 3):
 #
 # * **A**: a disc of radius R = 0.3 m;
@@ -97,11 +109,16 @@ g = 9.81
 theory = {"roll": 2.0 / 3.0 * g * math.sin(alpha),
           "slide": g * (math.sin(alpha) - math.cos(alpha) * math.tan(math.radians(delta)))}
 results = {name: slide_or_roll(shape) for name, shape in SHAPES.items()}
+fitted = {}
 for name, (t, s, _) in results.items():
     late = t > 0.2 * duration  # after the first contact transients
-    fitted = 2.0 * np.polyfit(t[late], s[late], 2)[0]
-    print(f"{name:14s} acceleration along the incline: {fitted:.3f} m/s^2")
-print(f"theory: rolling disc {theory['roll']:.3f} m/s^2, sliding body {theory['slide']:.3f} m/s^2")
+    fitted[name] = 2.0 * np.polyfit(t[late], s[late], 2)[0]
+    print(f"{name:14s} acceleration along the incline: {fitted[name]:.3f} m/s^2")
+disc, *sliders = fitted.values()
+print("measured: the disc's acceleration is " + " and ".join(f"{disc / a:.2f}" for a in sliders)
+      + " times the clump's and the pair's")
+print(f"theory: rolling disc {theory['roll']:.3f} m/s^2, sliding body {theory['slide']:.3f} m/s^2, "
+      f"ratio {theory['roll'] / theory['slide']:.2f}")
 
 # %%
 figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2), layout="constrained")
@@ -129,7 +146,9 @@ print(f"figure: {OUT / '02_bodies.png'}")
 
 # %% [markdown]
 # The disc runs away at (2/3) g sin α: rolling costs no friction work. The clump and the pair slide
-# at g(sin α − cos α tan δ), three times slower. This is the paper's section 3.2 in miniature: the
+# at g(sin α − cos α tan δ), with 3.5 times less acceleration: 3.270 / 0.943 = 3.47 in theory, and
+# the fits printed above measure the same 3.47 (3.269 m/s² for the disc, 0.943 m/s² for both
+# sliders). This is the paper's section 3.2 in miniature: the
 # more a particle can roll, the further the avalanche runs (A > B > C).
 #
 # **Try it**: lower δ until tan α > 3 tan δ: the disc now slips while it rolls. Raise δ above 30°:

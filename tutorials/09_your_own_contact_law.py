@@ -10,19 +10,37 @@
 # %% [markdown]
 # # Tutorial 9 — Writing your own contact law
 #
+# **Learning objectives**
+#
+# * write a normal contact law as a class over a batch of contacts, with its energy and stiffness;
+# * package it with an entry point so that every scenario finds it by name;
+# * check it with `check_contact_law` and try it in the small avalanche.
+#
+# **Prerequisites**: tutorials 1 (the contact laws and their loops) and 3 (the small avalanche).
+#
+# **Time** (wall time on the project's 2-core VM, measured with other jobs running: upper bounds):
+# quick version about 30 s; full version 2.3 min (the new law in a larger small avalanche;
+# docs/results/tutorials.md).
+#
 # A contact law in pydem-edu is a small class over a *batch* of contacts (`contact_laws/base.py`):
 # it receives arrays (overlap U_n, its increment, the stiffness K_n, the effective mass, ...) and
 # its own per-contact history arrays, and returns the force arrays and the new history. It never
 # sees the bodies: the engine builds the batch. A law in a package of your own becomes available
 # by name to every scenario through the entry-point group `pydem_edu.contact_laws`.
 #
-# We write a *stiffening* (Hertz-like) elastic spring,
+# We write a *stiffening* elastic spring,
 #
 # $$ F_n = K_n\, U_0 \left(\frac{U_n}{U_0}\right)^{3/2}, $$
 #
 # put it in a package `my_laws` with its entry point, check it with `check_contact_law` (the same
 # property suite the built-in laws pass, as scikit-learn's `check_estimator` does for estimators),
 # and swap it into the small avalanche of tutorial 3.
+#
+# The power 3/2 is Hertz's law for two *spheres* (a point contact whose contact area grows with the
+# overlap). It is not the law of a 2-D disc: two discs, or a disc and a plane, are cylinders in line
+# contact, and for them the force grows nearly linearly with the overlap, with only a logarithmic
+# correction. In 2-D the linear spring of eq 4 is the better elastic model; the 3/2 law here is an
+# exercise in writing a law whose stiffness changes with the overlap, not better physics.
 
 # %%
 import os
@@ -64,7 +82,7 @@ package = OUT / "my_laws"
 '''))
 (package / "my_laws" / "__init__.py").write_text("")
 (package / "my_laws" / "stiffening.py").write_text(textwrap.dedent('''
-    """A stiffening elastic normal spring (Hertz-like): F_n = K_n U_0 (U_n / U_0)^(3/2)."""
+    """A stiffening elastic normal spring, F_n = K_n U_0 (U_n / U_0)^(3/2) (Hertz's power for spheres)."""
 
     import numpy as np
 
@@ -109,6 +127,17 @@ law = contact_laws.make("stiffening_spring", reference_overlap=1e-3)
 print(law, "registered as 'stiffening_spring'")
 
 # %% [markdown]
+# **Editing the law.** The cell above writes `stiffening.py` every time it runs, so change the law
+# in the cell's text (or skip the cell once the file exists and edit the file). In a running
+# notebook, running the `import` again does not pick up an edited file: Python imports a module once
+# per session. `import importlib, my_laws.stiffening; importlib.reload(my_laws.stiffening)` executes
+# the file again; then build the law from the reloaded class,
+# `law = my_laws.stiffening.StiffeningSpring(reference_overlap=1e-3)`. `contact_laws.register`
+# refuses to put a second, different class under a name it already holds, so the reloaded class
+# cannot be registered again as `"stiffening_spring"`: restart the kernel to use the name with the
+# new class (an installed package's entry point, too, is read once per session).
+
+# %% [markdown]
 # ## The property suite
 #
 # `check_contact_law` checks shapes and independence of the contacts in a batch, and runs single
@@ -142,6 +171,18 @@ for name, particles in (("linear (HystereticCR, CR = 1)", ContactModel(Hystereti
 # `sim.kernel` shows `numpy` for the new law: the compiled kernel only knows the built-in laws'
 # one-contact twins (`scalar_twin()`), and any other law runs through the NumPy reference path,
 # correct but slower. To make yours fast, give it a `scalar_twin()` (docs/concepts.md).
+#
+# One promise of the law does not hold in the avalanche. `stiffness_factor()` returns 3, the tangent
+# stiffness (3/2) K_n (U_n/U_0)^(1/2) at U_n = 4 U_0, and the engine chooses the time step for that
+# stiffness. But the grains fall 12 m and more (√(2 g h) ≈ 15 m/s without losses), and they hit each
+# other at several m/s: equating the spring's stored energy (2/5) K_n U_0^(−1/2) U_n^(5/2) with
+# m_eff v²/2 for two pairs (m_eff ≈ 700 kg, K_n = 7.5e7 N/m) gives an overlap of about 6 U_0 at
+# 3 m/s and about 17 U_0 at 10 m/s, far beyond 4 U_0; at 17 U_0 the contact is 6.2 K_n stiff, twice
+# the 3 K_n assumed. The run stays stable because the automatic time step is a tenth of the
+# stability limit, a margin that absorbs this, but the stiffest contacts are resolved by fewer steps
+# than the pre-flight check believes. A law whose stiffness grows without bound has no honest
+# constant `stiffness_factor`: give it one for the largest overlap you expect (and check that
+# overlap), or choose U_0 so that the overlaps stay below 4 U_0.
 
 # %%
 figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2), layout="constrained")
