@@ -57,7 +57,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from pydem_edu.scenarios import follow_to_rest, small_avalanche
+from pydem_edu.scenarios import at_rest, follow_to_rest, small_avalanche
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
 OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
@@ -92,8 +92,9 @@ if QUICK:
         travel = float(np.degrees(np.arctan2(start[1] - end[1], end[0] - start[0])))
         rows.append({"angle": angle, "centre": series["centre"][-1], "front": series["front"][-1], "G": travel,
                      "friction_MJ": series["friction"][-1] / 1e6, "time": series["time"][-1]})
+        stop = "at rest after" if at_rest(sim, speed=0.1) else "still moving at the limit of"
         print(f"phi_m = delta = {angle:4.1f} deg: centre {rows[-1]['centre']:5.1f} m, front {rows[-1]['front']:5.1f} m, "
-              f"G = {travel:4.1f} deg, at rest after {rows[-1]['time']:4.1f} s")
+              f"G = {travel:4.1f} deg, {stop} {rows[-1]['time']:4.1f} s")
 else:
     from pydem_edu.io.runs import load_avalanche_run
     from pydem_edu.runs.table2 import run_table2

@@ -44,7 +44,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from pydem_edu.plot import draw_discs, draw_walls
-from pydem_edu.scenarios import follow_to_rest, small_avalanche
+from pydem_edu.scenarios import at_rest, follow_to_rest, small_avalanche
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
 OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
@@ -62,7 +62,8 @@ if QUICK:
         series = follow_to_rest(sim, max_time=30.0)
         ledger = sim.energy
         runs[name] = (series, sim)
-        print(f"{name:32s} centre {series['centre'][-1]:5.1f} m, front {series['front'][-1]:5.1f} m, at rest after "
+        stop = "at rest after" if at_rest(sim, speed=0.1) else "still moving at the limit of"
+        print(f"{name:32s} centre {series['centre'][-1]:5.1f} m, front {series['front'][-1]:5.1f} m, {stop} "
               f"{series['time'][-1]:4.1f} s; dissipated by friction {ledger.dissipated_friction / 1e6:5.2f} MJ, "
               f"in normal impacts {ledger.dissipated_normal / 1e6:5.2f} MJ")
 else:
