@@ -109,8 +109,10 @@ else:
 # docs/concepts.md), and so are the totals (below). The pairs (C), the least able to roll, stop
 # first and shortest. With fifty particles the fronts are ragged: a few grains bounce ahead.
 #
-# At paper scale (the full version; the same runs as docs/results/table2.md) the order is the
-# paper's: L = 1281, 1147 and 804 m for A, B and C (paper 1196, 1123, 842). The total frictional
+# At paper scale (the full version, in the runs of 2026-12-14, before the engine corrections of
+# 2026-12-15; docs/results/table2.md has the current runs and docs/section3.md what moved) the order
+# is the paper's: L = 1281, 1147 and 804 m for A, B and C (paper 1196, 1123, 842; now 1414, 978 and
+# 967 m). The total frictional
 # work is about the same for the three shapes (8.7, 7.4 and 8.7 GJ per metre of thickness): with
 # CR = 1 friction is the only sink, so it takes nearly all of the potential energy the mass loses.
 # What shape changes is *when*: the three rates grow alike, peak as the mass reaches the flat

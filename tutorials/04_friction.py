@@ -127,8 +127,9 @@ else:
 # `small_avalanche` (or run `pydem-edu sweep` over `seed`) and look at the spread, or run the full
 # version, whose models 3-9 at paper scale are in docs/results/table2.md.
 #
-# At paper scale (the full version; the same runs as docs/results/table2.md) two of the paper's
-# findings come out and one does not:
+# At paper scale (the full version, in the runs of 2026-12-14, before the engine corrections of
+# 2026-12-15; docs/results/table2.md has the current runs and docs/section3.md what moved: the same
+# two findings hold there) two of the paper's findings come out and one does not:
 #
 # - V_m falls with friction, from 46.8 m/s at 25° to 42.2 m/s at 29°, and then stays level (42.3 at
 #   30° and 32.5°; paper 47.5 falling to 43); G rises slightly, from 33.2° to 34.7° (paper 31.9° to

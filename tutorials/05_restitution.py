@@ -89,7 +89,9 @@ else:
 # rebound has little left to act on. The paper's model 15 runs much shorter than its model 14; our
 # paper-scale runs (docs/results/table2.md) do not reproduce that either (docs/section3.md).
 #
-# The full version's figure shows why. At paper scale our four deposits lie on top of each other
+# The full version's figure shows why (in the runs of 2026-12-14, before the engine corrections of
+# 2026-12-15; the current runs of docs/results/table2.md give the same picture: G = 33.0-33.2°,
+# V_m 46.6-47.1 m/s). At paper scale our four deposits lie on top of each other
 # (G = 33.2° in all four; the paper's G rises from 31.9° to 42.6°), and so do the four curves of
 # frictional work: the C-type mass slides down as one dense layer, 3 m thick, at 46–48 m/s, in
 # lasting contact with the bed and between its pairs. A lasting contact is not an impact: the
