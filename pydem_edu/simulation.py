@@ -439,11 +439,15 @@ class Simulation:
         report.dt = self.dt
         timestep.check(report, self.dt, self.max_self_weight_overlap)
         self.preflight_report = report
-        walls = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
-        if not np.array_equal(walls.surface, self._wall_arrays.surface):  # a tight arc is now a surface of its own
-            walls.tan_friction = self._wall_arrays.tan_friction
-            self._wall_arrays = walls
-            self._carry_wall_contacts(np.arange(len(self.walls)))
+        largest = float(self.discs.radius.max())
+        arcs = self._wall_arrays.p1[self._wall_arrays.kind == 1, 0]
+        if np.any((arcs >= min(largest, largest / factor)) & (arcs <= max(largest, largest / factor))):
+            # an arc's radius lies between the old and the new largest disc: its links may change
+            walls = WallArrays.from_walls(self.walls, smallest_linked_arc=largest)
+            if not np.array_equal(walls.surface, self._wall_arrays.surface):
+                walls.tan_friction = self._wall_arrays.tan_friction
+                self._wall_arrays = walls
+                self._carry_wall_contacts(np.arange(len(self.walls)))
         self._rebuild(self._disc_positions())
         self._restart_integrator()
 
