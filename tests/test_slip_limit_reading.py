@@ -95,10 +95,11 @@ def test_a_scenario_file_chooses_the_reading(tmp_path):
     from pydem_edu.scenarios.avalanche import AvalancheScenario
 
     path = tmp_path / "elastic.toml"
-    path.write_text('[scenario]\npreset = "model14"\nslip_limit_force = "elastic"\n')
+    path.write_text('[scenario]\npreset = "model14"\nslip_limit_force = "applied"\n')
     particle, wall = AvalancheScenario.from_toml(path).contact_models()
-    assert particle.slip_limit_force == wall.slip_limit_force == "elastic"
-    assert AvalancheScenario.from_preset("model14").contact_models()[1].slip_limit_force == "applied"
+    assert particle.slip_limit_force == wall.slip_limit_force == "applied"
+    # the paper's scenarios default to PFC2D's reading (docs/paper-notes.md, rebound law)
+    assert AvalancheScenario.from_preset("model14").contact_models()[1].slip_limit_force == "elastic"
     path.write_text('[scenario]\npreset = "model14"\nslip_limit_force = "elastik"\n')
     with pytest.raises(ValueError, match=r"elastic\.toml: slip_limit_force = 'elastik'; allowed: applied, elastic"):
         AvalancheScenario.from_toml(path)

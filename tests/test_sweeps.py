@@ -75,6 +75,9 @@ def _check_index_matches_outputs(directory: Path, expected: int) -> list[dict]:
     ('[sweep]\nbase = "tiny.toml"\n[grid]\nphi_m = [20.0, 95.0]\n', r"run #2 .*phi_m = 95.0 deg is outside"),
     ('[sweep]\nbase = "tiny.toml"\n[[runs]]\nCRs = 0.5\n[[runs]]\nCRs = 0.5\n', r"repeats an earlier run"),
     ('[sweep]\nbase = "exp87"\n[grid]\nphi_m = [20.0]\nparticle_type = ["A"]\n', r"unknown parameter 'particle_type'"),
+    ('[sweep]\nbase = "model3"\n[grid]\nbase = ["model1", "exp87"]\n', r"run #2 has base = 'exp87', a chute"),
+    ('[sweep]\nbase = ["model1", "model2"]\n[grid]\nseed = [0]\n', r"base = .* must be a string"),
+    ('[sweep]\nbase = "model3"\n[grid]\nbase = ["model1", "model01"]\n', r"unknown preset 'model01'"),
 ])
 def test_a_bad_sweep_file_is_refused_before_anything_runs(tmp_path, body, message):
     path = _write(tmp_path, body)
@@ -90,6 +93,30 @@ def test_runs_are_grid_times_zip_in_file_order(tmp_path):
     assert [tuple(r.values()) for r in spec.runs] == [(20.0, 20.0, 0), (20.0, 20.0, 1), (25.0, 25.0, 0),
                                                       (25.0, 25.0, 1)]
     assert spec.scenario(spec.runs[3]).phi_m == 25.0 and spec.scenario(spec.runs[3]).particle_scale == 5.0
+
+
+def test_the_base_itself_can_be_swept_seed_by_seed(tmp_path):
+    path = tmp_path / "ensemble.toml"
+    path.write_text('[sweep]\nbase = "model3"\nquick = true\n[grid]\nseed = [0, 1]\n'
+                    'base = ["model1", "model14"]\n[[runs]]\nCRs = 0.5\n')
+    spec = load_sweep(path)
+    assert spec.runs == ({"seed": 0, "base": "model1"}, {"seed": 0, "base": "model14"},
+                         {"seed": 1, "base": "model1"}, {"seed": 1, "base": "model14"}, {"CRs": 0.5})
+    scenarios = [spec.scenario(run) for run in spec.runs]
+    assert [(s.name, s.seed, s.CRs) for s in scenarios] == [("model1", 0, 1.0), ("model14", 0, 0.2),
+                                                             ("model1", 1, 1.0), ("model14", 1, 0.2),
+                                                             ("model3", 0, 0.5)]
+    assert all(s.particle_scale == 3.0 for s in scenarios)  # quick applies to every base
+    assert len({spec.key(run) for run in spec.runs}) == 5
+
+
+def test_the_shipped_table2_ensemble_is_every_model_five_times():
+    spec = load_sweep(Path(__file__).parents[1] / "docs" / "results" / "table2_ensemble.toml")
+    from pydem_edu.scenarios.banton2009 import TABLE2
+
+    names = [spec.scenario(run).name for run in spec.runs]
+    assert sorted(set(names)) == sorted(TABLE2) and all(names.count(n) == 5 for n in TABLE2)
+    assert [spec.scenario(run).seed for run in spec.runs[:16]] == [0] * 16  # whole seeds first
 
 
 def test_local_sweep_writes_each_run_and_an_index_that_matches(tmp_path):

@@ -71,8 +71,10 @@ class AvalancheScenario:
     ``delta`` substratum friction angles; ``CRd``, ``CRs`` coefficients of rebound between
     particles and with the substratum (eq 9); ``normal_law`` one of NORMAL_LAWS
     (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2);
-    ``slip_limit_force`` which normal force bounds the Coulomb slip (eq 6), "applied" or "elastic"
-    (PFC2D's K_n U_n: :class:`~contact_laws.model.ContactModel`).
+    ``slip_limit_force`` which normal force bounds the Coulomb slip (eq 6): "elastic" (default:
+    PFC2D's own K_n U_n, with eqs 8-9 applied as corrective forces beside it, the paper's section 2
+    reading) or "applied" (the corrected force itself); the two differ only where CR < 1
+    (:class:`~contact_laws.model.ContactModel`, docs/section3.md).
     Materials (Table 1; docs/paper-notes.md, stiffness): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
     ``ks_bed`` (substratum).  Packing: ``porosity``, ``dispersity``, ``particle_scale`` (every
     particle size times this; the quick version uses 3: nine times fewer, coarser particles in
@@ -109,7 +111,7 @@ class AvalancheScenario:
     CRd: float = 1.0
     CRs: float = 1.0
     normal_law: str = "hysteretic_cr"
-    slip_limit_force: str = "applied"
+    slip_limit_force: str = "elastic"
     density: float = 3283.0
     kn: float = 6.0e8
     ks: float = 6.0e8

@@ -20,11 +20,20 @@ Format (TOML)::
     phi_m = 35.0
     delta = 25.0
 
-The runs are ``grid x zip`` (either may be absent) followed by the explicit ``runs``.  Any field of
-the base scenario may be swept (``pydem-edu scenario model3`` lists them): phi_m, delta, CRd, CRs,
-particle_type, normal_law (the law), damping_chi, seed, ...  Errors (unknown parameter, empty
-list, lists of different lengths in ``zip``, a value of the wrong type or out of range, an empty
-sweep) are raised here, naming the parameter and the run, before any run starts.
+The runs are ``grid x zip`` (either may be absent) followed by the explicit ``runs``; the first
+table's list varies slowest.  ``base`` itself may be swept (in ``[grid]``, ``[zip]`` or ``[[runs]]``),
+so one file can run several presets, for instance every Table 2 model with five packing seeds::
+
+    [grid]
+    seed = [0, 1, 2, 3, 4]
+    base = ["model1", "model2", "model3"]
+
+All bases of a sweep are of one kind (section 3 avalanches, or chutes); ``[sweep] base`` is then
+the default for runs that name none.  Any field of the base scenario may be swept
+(``pydem-edu scenario model3`` lists them): phi_m, delta, CRd, CRs, particle_type,
+normal_law (the law), damping_chi, seed, ...  Errors (unknown parameter, empty list, lists of
+different lengths in ``zip``, a value of the wrong type or out of range, an empty sweep) are raised
+here, naming the parameter and the run, before any run starts.
 """
 
 from __future__ import annotations
@@ -48,7 +57,7 @@ _TABLES = {"sweep", "scenario", "grid", "zip", "runs"}
 class SweepSpec:
     """A validated sweep: the base, the fixed changes and one parameter dict per run."""
 
-    base: str
+    base: str  # the default base (a run's own "base" parameter, when swept, wins)
     kind: str  # "avalanche" (section 3) or "chute" (section 4)
     quick: bool
     fixed: dict
@@ -57,8 +66,10 @@ class SweepSpec:
     source: str  # the sweep file's text
 
     def scenario(self, params: dict) -> AvalancheScenario | ChuteScenario:
-        """The scenario of one run: the base, the fixed changes, then the run's parameters."""
-        return _make(self.base, self.kind, self.quick, {**self.fixed, **params}, self._directory)
+        """The scenario of one run: its base, the fixed changes, then the run's other parameters."""
+        changes = {**self.fixed, **params}
+        base = changes.pop("base", self.base)
+        return _make(base, self.kind, self.quick, changes, self._directory)
 
     def key(self, params: dict) -> str:
         """A stable identity of a run: a hash of its full scenario."""
@@ -66,6 +77,11 @@ class SweepSpec:
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
     _directory: Path = Path(".")
+
+
+def _kind(base: str) -> str:
+    """The kind of scenario a base names: "chute" (a section 4 experiment) or "avalanche" (section 3)."""
+    return "chute" if base in EXPERIMENTS else "avalanche"
 
 
 def _field_types(kind: str) -> dict[str, type]:
@@ -119,12 +135,15 @@ def load_sweep(path: str | Path) -> SweepSpec:
     extra = set(sweep) - {"base", "quick"}
     if extra:
         raise UnknownNameError(f"{path}: unknown key(s) {sorted(extra)} in [sweep]; allowed: base, quick")
-    base = str(sweep["base"])
+    base = sweep["base"]
+    if not isinstance(base, str):
+        raise ValueError(f"{path}: [sweep] base = {base!r} must be a string (a preset, exp87, or a .toml); "
+                         f"to run several bases, sweep base in [grid], [zip] or [[runs]]")
     quick = sweep.get("quick", False)
     if not isinstance(quick, bool):
         raise ValueError(f"{path}: [sweep] quick = {quick!r} must be true or false")
-    kind = "chute" if base in EXPERIMENTS else "avalanche"
-    types = _field_types(kind)
+    kind = _kind(base)
+    types = {**_field_types(kind), "base": str}
 
     fixed = dict(data.get("scenario", {}))
     _check_names(fixed, types, f"{path} [scenario]")
@@ -166,6 +185,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
         runs.append({name: _coerce(name, v, types[name], f"{path} [[runs]] #{k + 1}") for name, v in run.items()})
     if not runs:
         raise ValueError(f"{path}: the sweep has no run: give a [grid], a [zip] or [[runs]]")
+    if "base" in fixed:
+        raise ValueError(f"{path} [scenario]: base is set in [sweep] (or swept in [grid], [zip], [[runs]])")
+    for k, run in enumerate(runs):
+        if "base" in run and _kind(run["base"]) != kind:
+            raise ValueError(f"{path}: run #{k + 1} has base = {run['base']!r}, a {_kind(run['base'])}, in a sweep of "
+                             f"{kind}s ([sweep] base = {base!r}): one sweep runs one kind of scenario")
     swept = tuple(dict.fromkeys(name for run in runs for name in run))
     spec = SweepSpec(base, kind, quick, fixed, tuple(runs), swept, source)
     object.__setattr__(spec, "_directory", path.parent)
