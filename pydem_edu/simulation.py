@@ -91,9 +91,10 @@ class _ContactSet:
     ``row_wall`` from ``run_start[k]`` to the next run's start.
     """
 
-    def __init__(self, model: ContactModel, track_energy: bool) -> None:
+    def __init__(self, model: ContactModel, track_energy: bool, compiled: bool = False) -> None:
         self.model = model
-        self.history = PairHistory(model.history_fields + _ENGINE_FIELDS + (_LEDGER_FIELDS if track_energy else ()))
+        self.history = PairHistory(model.history_fields + _ENGINE_FIELDS + (_LEDGER_FIELDS if track_energy else ()),
+                                   compiled=compiled)
         self.first = np.zeros(0, dtype=np.int64)  # disc rows
         self.second = np.zeros(0, dtype=np.int64)  # disc rows (pairs) or wall rows (walls)
         self.kn = self.ks = self.tan_friction = self.effective_mass = np.zeros(0)
@@ -212,9 +213,10 @@ class Simulation:
         self.skin = (
             0.4 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
         )
-        self._neighbours = NeighbourList(self.skin)
-        self._pairs = _ContactSet(self.particle_model, self.track_energy)
-        self._wall_contacts = _ContactSet(self.wall_model, self.track_energy)
+        compiled = self.kernel == "compiled"
+        self._neighbours = NeighbourList(self.skin, search="cells" if compiled else "kdtree")
+        self._pairs = _ContactSet(self.particle_model, self.track_energy, compiled)
+        self._wall_contacts = _ContactSet(self.wall_model, self.track_energy, compiled)
 
         self.time = 0.0
         self.step_count = 0
@@ -534,8 +536,9 @@ class Simulation:
                 keys = first.astype(np.int64) * self._wall_arrays.n_surfaces + second
             else:  # sorted by key: the history carry-over needs no sort, and gathers run in memory order
                 keys = pair_keys(first, second, n)
-                order = np.argsort(keys)
-                keys, first, second = keys[order], first[order], second[order]
+                if not is_ascending(keys):  # the cell list gives them in order already
+                    order = np.argsort(keys)
+                    keys, first, second = keys[order], first[order], second[order]
             contact_set.history.remap(keys)
             _remap_last_contacts(contact_set, keys)
             contact_set.first, contact_set.second = first, second

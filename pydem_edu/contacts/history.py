@@ -14,8 +14,9 @@ class PairHistory:
     Python loop over pairs); new pairs start at zero.
     """
 
-    def __init__(self, fields: tuple[str, ...]) -> None:
+    def __init__(self, fields: tuple[str, ...], compiled: bool = False) -> None:
         self.fields = tuple(fields)
+        self.compiled = bool(compiled)  # carry over by a compiled merge of the sorted keys (same values)
         self._index = {f: i for i, f in enumerate(self.fields)}
         self.keys = np.zeros(0, dtype=np.int64)
         self.values = np.zeros((len(self.fields), 0))
@@ -33,6 +34,14 @@ class PairHistory:
         self.values[self._index[field]] = values
 
     def remap(self, new_keys: np.ndarray) -> None:
+        """Move each surviving candidate's values to its row in ``new_keys``; new candidates start at 0."""
+        new_keys = np.asarray(new_keys, dtype=np.int64)
+        if self.compiled and is_ascending(self.keys) and is_ascending(new_keys):
+            from pydem_edu.contacts.cell_list import carry_history
+
+            self.values = carry_history(self.keys, np.ascontiguousarray(self.values), new_keys)
+            self.keys = new_keys
+            return
         if is_ascending(self.keys):  # the engine keeps its candidates sorted by key: no sort needed
             order = np.arange(len(self.keys))
             sorted_keys = self.keys

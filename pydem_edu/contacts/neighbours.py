@@ -2,8 +2,10 @@
 
 Candidates are the pairs whose surfaces are closer than the ``skin`` [m].  The list stays valid
 until some disc has moved more than skin/2 since it was built (two discs closing on each other
-then close at most a skin), so it is rebuilt only then.  The pair search uses SciPy's
-``cKDTree.query_pairs`` (a k-d tree, O(N log N)).
+then close at most a skin), so it is rebuilt only then.  Two searches give the same candidates in
+the same order: ``search="kdtree"`` (the reference text: SciPy's ``cKDTree.query_pairs``, a k-d
+tree, O(N log N), then whole-array filters) and ``search="cells"`` (compiled loops over a sorted
+cell list, :mod:`pydem_edu.contacts.cell_list`; the compiled kernel's default).
 """
 
 from __future__ import annotations
@@ -13,7 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pydem_edu.contacts import cell_list
 from pydem_edu.walls import WallArrays
+
+#: the pair searches of the broad phase (module docstring)
+SEARCHES = ("kdtree", "cells")
 
 
 @dataclass
@@ -37,10 +43,13 @@ def pair_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 
 class NeighbourList:
-    """Verlet list with skin [m]; ``rebuilds`` counts how often it was rebuilt."""
+    """Verlet list with skin [m]; ``search`` one of SEARCHES; ``rebuilds`` counts how often it was rebuilt."""
 
-    def __init__(self, skin: float) -> None:
+    def __init__(self, skin: float, search: str = "kdtree") -> None:
+        if search not in SEARCHES:
+            raise ValueError(f"search = {search!r} is not one of {', '.join(map(repr, SEARCHES))}")
         self.skin = float(skin)
+        self.search = search
         self.rebuilds = 0
         self._reference: np.ndarray | None = None
 
@@ -48,6 +57,8 @@ class NeighbourList:
         """True if a disc (centres x, y [m]) moved more than skin/2 since the last build (or none was built)."""
         if self._reference is None or self._reference.shape[0] != x.shape[0]:
             return True
+        if self.search == "cells":
+            return bool(cell_list.moved_more_than(x, y, self._reference, 0.5 * self.skin))
         dx = x - self._reference[:, 0]
         dy = y - self._reference[:, 1]
         return bool(np.max(dx * dx + dy * dy, initial=0.0) > 0.25 * self.skin**2)
@@ -69,6 +80,10 @@ class NeighbourList:
         self._reference = disc_positions.copy()
         self.rebuilds += 1
         n = len(radius)
+        if self.search == "cells":
+            a, b = cell_list.candidate_pairs(disc_positions[:, 0].copy(), disc_positions[:, 1].copy(), radius,
+                                             disc_body, disc_fixed, np.sort(excluded_keys), self.skin)
+            return Candidates(a, b, *self._wall_candidates(disc_positions, radius, disc_fixed, walls))
         if n > 1:
             tree = cKDTree(disc_positions, balanced_tree=False, compact_nodes=False)  # faster to build
             pairs = tree.query_pairs(2.0 * float(radius.max()) + self.skin, output_type="ndarray")
@@ -80,13 +95,16 @@ class NeighbourList:
         if excluded_keys.size:
             keep &= ~np.isin(pair_keys(a, b, n), excluded_keys)
         a, b = a[keep], b[keep]
+        return Candidates(a, b, *self._wall_candidates(disc_positions, radius, disc_fixed, walls))
 
+    def _wall_candidates(self, disc_positions: np.ndarray, radius: np.ndarray, disc_fixed: np.ndarray,
+                         walls: WallArrays) -> tuple[np.ndarray, np.ndarray]:
+        """(disc rows, wall rows) of the mobile discs closer than the skin to a wall (its ends capped)."""
+        n = len(radius)
         if len(walls) and n:
             wall_disc = np.repeat(np.arange(n), len(walls))
             wall = np.tile(np.arange(len(walls)), n)
             distance, _ = walls.distance(disc_positions[wall_disc], wall, open_ends=False)
             near = (distance - radius[wall_disc] < self.skin) & ~disc_fixed[wall_disc]
-            wall_disc, wall = wall_disc[near], wall[near]
-        else:
-            wall_disc = wall = np.zeros(0, dtype=np.int64)
-        return Candidates(a, b, wall_disc, wall)
+            return wall_disc[near], wall[near]
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
