@@ -5,7 +5,8 @@ experiment exp87, exp97, exp117), ``scenario`` (print a preset as an editable TO
 ``table2`` (several models side by side with the paper), ``repose`` (the angle of repose of a lab
 material, or the calibration of phi_m), ``section4`` (the repose tests and the three chutes
 beside the paper), ``sweep`` and ``sweep-report`` (parameter studies, locally or on a Dask
-cluster), ``demo`` (a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
+cluster), ``table2-ensemble`` (Table 2 as means and spreads over a sweep's packing seeds), ``demo``
+(a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
 
 A mistake in the input (a missing, unreadable or malformed file, a bad value, an unknown name, an
 existing file given as an output directory) is one line on stderr naming it, exit status 2; a run
@@ -259,6 +260,18 @@ def _sweep_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _table2_ensemble(args: argparse.Namespace) -> int:
+    from pydem_edu.runs.table2_ensemble import read_ensemble, write_ensemble_files
+
+    ensemble = read_ensemble(args.directory)
+    for path in write_ensemble_files(ensemble, args.out if args.out is not None else args.directory):
+        print(f"wrote {path}")
+    missing = ensemble.missing()
+    print(f"table2-ensemble: {len(ensemble.models) - len(missing)} of {len(ensemble.models)} models with finished runs"
+          + (f"; missing: {', '.join(m.removeprefix('model') for m in missing)}" if missing else ""))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -329,6 +342,13 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--x", default=None, help="the parameter on the x axis (default: the first swept)")
     report.add_argument("--metrics", default=None, help="comma-separated metrics (default: L,F,G,sigma,V_m,zeta)")
     report.set_defaults(handler=_sweep_report)
+
+    ensemble = commands.add_parser("table2-ensemble", help="Table 2 as means and spreads over a sweep's packing seeds "
+                                   "(e.g. of docs/results/table2_ensemble.toml), beside the paper")
+    ensemble.add_argument("directory", help="the sweep directory (holding index.sqlite and runs/)")
+    ensemble.add_argument("--out", default=None, help="where table2_ensemble.csv, .md and figure7_ensemble.png go "
+                          "(default: the sweep directory)")
+    ensemble.set_defaults(handler=_table2_ensemble)
 
     demo = commands.add_parser("demo", help="run a small avalanche to rest and draw it")
     demo.add_argument("--out", default="demo", help="output directory (default: ./demo)")

@@ -118,21 +118,33 @@ def timeseries_figure(series: Mapping[str, Sequence[float]], title: str = "") ->
     return figure
 
 
-def friction_sweep_figure(rows: Sequence[Mapping], title: str = "") -> plt.Figure:
+def friction_sweep_figure(rows: Sequence[Mapping], title: str = "", ours_label: str = "pydem-edu") -> plt.Figure:
     """Figure 7: flow (V_m, zeta) and deposit (L, G, F, Lf) parameters against phi_m = delta (models 3-9).
 
-    ``rows``: one mapping per model with ``friction_deg`` and, for each quantity, ``ours`` and
-    ``paper`` sub-mappings.
+    ``rows``: one mapping per model with ``friction_deg`` [deg] and, for each quantity, ``ours`` and
+    ``paper`` sub-mappings (m, deg, m/s; a missing or None value is not drawn).  An optional
+    ``ours_sd`` sub-mapping (same units) draws ours with error bars of that size, e.g. the sample
+    standard deviation of an ensemble of packings whose means are ``ours`` (None: no bar).
     """
     quantities = (("V_m", "V_m [m/s]"), ("zeta", "zeta"), ("L", "L [m]"), ("Lf", "Lf [m]"), ("G", "G [deg]"),
                   ("F", "F [deg]"))
+
+    def values(row: Mapping, part: str, key: str) -> float:
+        value = (row.get(part) or {}).get(key)
+        return np.nan if value is None else float(value)
+
     rows = sorted(rows, key=lambda r: r["friction_deg"])
     x = [r["friction_deg"] for r in rows]
+    spread = any("ours_sd" in r for r in rows)
     figure, axes = plt.subplots(2, 3, figsize=(13, 7), layout="constrained")
     for ax, (key, label) in zip(axes.ravel(), quantities, strict=True):
-        ax.plot(x, [r["paper"].get(key, np.nan) for r in rows], "s--", color="0.4", label="paper (PFC2D)")
-        ax.plot(x, [r["ours"].get(key, np.nan) if r["ours"].get(key) is not None else np.nan for r in rows], "o-",
-                color="tab:blue", label="pydem-edu")
+        ax.plot(x, [values(r, "paper", key) for r in rows], "s--", color="0.4", label="paper (PFC2D)")
+        ours = [values(r, "ours", key) for r in rows]
+        if spread:
+            ax.errorbar(x, ours, yerr=[values(r, "ours_sd", key) for r in rows], fmt="o-", color="tab:blue",
+                        ecolor="tab:blue", elinewidth=1.0, capsize=3, label=ours_label)
+        else:
+            ax.plot(x, ours, "o-", color="tab:blue", label=ours_label)
         ax.set_xlabel("phi_m = delta [deg]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
