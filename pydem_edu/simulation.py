@@ -25,14 +25,14 @@ from contact_laws.bond import Bond, BondBatch
 from contact_laws.coulomb import Coulomb
 from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
-from pydem_edu import timestep
+from pydem_edu import compiled_steps, timestep
 from pydem_edu.bodies.base import Body
 from pydem_edu.contacts import compiled as _compiled  # Numba, a required dependency
 from pydem_edu.contacts import narrow_phase
 from pydem_edu.contacts.history import PairHistory, is_ascending
 from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
-from pydem_edu.damping import Damping, NoDamping
+from pydem_edu.damping import CundallLocalDamping, Damping, NoDamping
 from pydem_edu.energy import EnergyLedger
 from pydem_edu.errors import PreflightError, SimulationError
 from pydem_edu.integrators import Integrator, Leapfrog
@@ -307,6 +307,112 @@ class Simulation:
 
     def step(self) -> None:
         """Advance by one time step dt."""
+        self._advance(1)
+
+    def _advance(self, steps: int) -> None:
+        """Advance by ``steps`` time steps, calling the recorders that fall due.
+
+        In the common configuration (compiled kernel, Leapfrog, no or Cundall damping, no bonds:
+        :meth:`_compiled_loop_applies`) the steps run in compiled chunks
+        (:mod:`pydem_edu.compiled_steps`) that end at a Verlet-list rebuild or a recorder's step;
+        otherwise one Python step at a time (:meth:`_python_step`).  Both give the same trajectory.
+        """
+        remaining = int(steps)
+        while remaining > 0:
+            if not self._compiled_loop_applies() or (self.track_energy and self.energy.initial_total is None):
+                self._python_step()
+                remaining -= 1
+                continue
+            chunk = remaining
+            for recorder in self.recorders:
+                chunk = min(chunk, recorder.every - self.step_count % recorder.every)
+            remaining -= self._compiled_chunk(chunk)
+            for recorder in self.recorders:
+                if self.step_count % recorder.every == 0:
+                    recorder(self)
+
+    def _compiled_loop_applies(self) -> bool:
+        return (self.kernel == "compiled" and type(self.integrator) is Leapfrog and not len(self.bonds)
+                and type(self.damping) in (NoDamping, CundallLocalDamping))
+
+    def _compiled_chunk(self, max_steps: int) -> int:
+        """Up to ``max_steps`` steps in one compiled call, rebuilding the Verlet list as needed; returns the steps done."""
+        done_total = 0
+        while done_total < max_steps:
+            if self._neighbours._reference is None or self._neighbours._reference.shape[0] != len(self.discs):
+                self._rebuild(self._disc_positions())
+            done, status = self._run_compiled_steps(max_steps - done_total)
+            done_total += done
+            if status == compiled_steps.REBUILD:
+                self._rebuild(self._disc_positions())
+            elif status == compiled_steps.NOT_FINITE:
+                self._check_finite()  # raises, naming the body
+            elif status != compiled_steps.DONE:
+                raise AssertionError(f"compiled steps returned status {status}")  # overlaps raise inside
+        return done_total
+
+    def _run_compiled_steps(self, max_steps: int) -> tuple[int, int]:
+        b, d, w = self.bodies, self.discs, self._wall_arrays
+        pairs, walls = self._pairs, self._wall_contacts
+
+        def contact_set_arrays(contact_set: _ContactSet) -> tuple:
+            return (contact_set.first, contact_set.second, contact_set.body_first, contact_set.body_second,
+                    contact_set.radius_first, contact_set.radius_sum, contact_set.smaller_radius, contact_set.kn,
+                    contact_set.ks, contact_set.tan_friction, contact_set.effective_mass)
+
+        def law(contact_set: _ContactSet, name: str) -> tuple:
+            normal_code, (p0, p1), tangential_code, q0 = self._law_codes[name]
+            model = contact_set.model
+            return (normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
+                    len(model.normal.history_fields), len(model.tangential.history_fields))
+
+        e = self.energy
+        ledger = np.array([e.dissipated_normal, e.dissipated_friction, e.dissipated_damping])
+        stored = np.array([*pairs.stored, *walls.stored], dtype=float)
+        chi = self.damping.chi if isinstance(self.damping, CundallLocalDamping) else 0.0
+        direct = self._one_disc_per_body and not self._has_offsets
+        (done, status, pair_history, wall_history, pair_last, wall_last, potential, velocity_before,
+         omega_before) = compiled_steps.leapfrog_steps(
+            max_steps, self.dt, self._increment_dt,
+            b.position, b.velocity, b.angle, b.angular_velocity, b.mass, b.inverse_mass, b.inverse_inertia,
+            self._gravity_on_mobile, ~b.fixed, self.gravity, d.body, d.offset, direct, self._has_offsets,
+            self._neighbours._reference, 0.5 * self.skin, chi, self.track_energy, self.max_overlap_fraction,
+            contact_set_arrays(pairs), pairs.history.values, law(pairs, "particle_model"),
+            (*contact_set_arrays(walls), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
+            law(walls, "wall_model"),
+            (w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner),
+            ledger, stored)
+        for status_set, contact_set, last, is_wall in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last, False),
+                                                       (compiled_steps.OVERLAP_WALLS, walls, wall_last, True)):
+            if status == status_set:
+                rows, overlap, n_x, n_y = last[:4]
+                self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y,
+                                                                 wall=last[8] if is_wall else None), is_wall)
+        if done == 0:
+            return 0, status
+        pairs.history.values, walls.history.values = pair_history, wall_history
+        for contact_set, last, is_wall in ((pairs, pair_last, False), (walls, wall_last, True)):
+            rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y = last[:8]
+            contact_set.active = rows
+            contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
+                                "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
+            if is_wall:
+                contact_set.last["wall"] = last[8]
+        for _ in range(done):  # the same floating-point sum as one step at a time
+            self.time += self.dt
+        self.step_count += done
+        self.integrator.steps += done
+        self.integrator.force_evaluations += done
+        self._increment_dt = self.dt
+        if self.track_energy:
+            e.dissipated_normal, e.dissipated_friction, e.dissipated_damping = (float(v) for v in ledger)
+            pairs.stored, walls.stored = (float(stored[0]), float(stored[1])), (float(stored[2]), float(stored[3]))
+            self._potential = float(potential)
+            self._set_state_energy(velocity_before, omega_before)
+        return done, status
+
+    def _python_step(self) -> None:
+        """One time step, stage by stage in Python (the reference text of the loop)."""
         velocity_before = self.bodies.velocity.copy() if self.track_energy else None
         omega_before = self.bodies.angular_velocity.copy() if self.track_energy else None
         self.integrator.step(self.bodies, self._compute_forces, self.dt)
@@ -349,8 +455,11 @@ class Simulation:
         bar = ProgressBar(self, target_steps) if progress else None
         done = 0
         while target_steps is None or done < target_steps:
-            self.step()
-            done += 1
+            chunk = check_every - done % check_every  # up to the next check
+            if target_steps is not None:
+                chunk = min(chunk, target_steps - done)
+            self._advance(chunk)
+            done += chunk
             if done % check_every == 0:
                 if bar is not None:
                     bar.update(done, wallclock.perf_counter() - start_wall)
@@ -902,6 +1011,17 @@ class Simulation:
         )
 
     def _update_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> None:
+        velocity, omega = self._set_state_energy(velocity_before, omega_before)
+        e = self.energy
+        e.dissipated_damping -= self.dt * float(
+            np.sum(self._damping_force * velocity) + np.sum(self._damping_moment * omega)
+        )
+        if e.initial_total is None:
+            # the first step's ledger (time dt/2 for leapfrog) fixes the reference
+            e.initial_total = e.total
+
+    def _set_state_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kinetic, gravitational and strain energy of the last step; returns the velocities they used."""
         b = self.bodies
         if self.integrator.velocities_at_half_step:
             velocity = 0.5 * (velocity_before + b.velocity)
@@ -915,10 +1035,5 @@ class Simulation:
         e.gravitational = self._potential
         e.strain_normal = self._pairs.stored[0] + self._wall_contacts.stored[0]
         e.strain_shear = self._pairs.stored[1] + self._wall_contacts.stored[1]
-        e.dissipated_damping -= self.dt * float(
-            np.sum(self._damping_force * velocity) + np.sum(self._damping_moment * omega)
-        )
-        if e.initial_total is None:
-            # the first step's ledger (time dt/2 for leapfrog) fixes the reference
-            e.initial_total = e.total
+        return velocity, omega
 
