@@ -27,8 +27,8 @@ from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
 from pydem_edu import compiled_steps, timestep
 from pydem_edu.bodies.base import Body
+from pydem_edu.contacts import cell_list, narrow_phase
 from pydem_edu.contacts import compiled as _compiled  # Numba, a required dependency
-from pydem_edu.contacts import narrow_phase
 from pydem_edu.contacts.history import PairHistory, is_ascending
 from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
@@ -101,25 +101,13 @@ class _ContactSet:
         self.radius_sum = self.smaller_radius = self.radius_first = np.zeros(0)
         self.body_first = self.body_second = np.zeros(0, dtype=np.int64)
         self.stored = (0.0, 0.0)  # total stored normal and shear energy at the last step [J]
-        self.active = np.zeros(0, dtype=np.int64)  # rows in contact at the last step
-        self.last: dict[str, np.ndarray] = {}
+        self.active_keys = np.zeros(0, dtype=np.int64)  # keys of the contacts in force at the last step
+        self.last: dict[str, np.ndarray] = {}  # their numbers, in the order of active_keys
         self.keys = np.zeros(0, dtype=np.int64)  # pair key of every candidate row
         self.row_disc = self.row_wall = self.run_start = np.zeros(0, dtype=np.int64)  # wall candidates only
 
     def __len__(self) -> int:
         return len(self.first)
-
-
-def _remap_last_contacts(contact_set: _ContactSet, keys: np.ndarray) -> None:
-    """After a rebuild, point the last step's contacts (``sim.contacts``) at their new candidate rows."""
-    if len(contact_set.active):
-        old_keys = contact_set.keys[contact_set.active]
-        order = np.arange(len(keys)) if is_ascending(keys) else np.argsort(keys, kind="stable")
-        position = np.clip(np.searchsorted(keys[order], old_keys), 0, max(len(keys) - 1, 0))
-        found = (keys[order][position] == old_keys) if len(keys) else np.zeros(len(old_keys), dtype=bool)
-        contact_set.active = order[position[found]]
-        contact_set.last = {k: v[found] for k, v in contact_set.last.items()}
-    contact_set.keys = keys
 
 
 class Simulation:
@@ -278,8 +266,9 @@ class Simulation:
             last = contact_set.last
             if not last:
                 continue
-            disc_a = contact_set.first[contact_set.active]
-            second = contact_set.second[contact_set.active]
+            # a contact's key names its discs: a * n_discs + b (pairs), disc * n_surfaces + surface (walls)
+            divisor = self._wall_arrays.n_surfaces if is_wall else len(self.discs)
+            disc_a, second = np.divmod(contact_set.active_keys, divisor)
             parts.append(
                 dict(
                     body_a=self.discs.body[disc_a],
@@ -393,7 +382,7 @@ class Simulation:
         pairs.history.values, walls.history.values = pair_history, wall_history
         for contact_set, last, is_wall in ((pairs, pair_last, False), (walls, wall_last, True)):
             rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y = last[:8]
-            contact_set.active = rows
+            contact_set.active_keys = contact_set.keys[rows]
             contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
                                 "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
             if is_wall:
@@ -499,13 +488,13 @@ class Simulation:
         energy still stored in the deleted walls' contacts is lost with them (booked as dissipated)."""
         contacts = self._wall_contacts
         new_keys = np.full(len(contacts.keys), -1, dtype=np.int64)  # -1: matches no new candidate
-        if len(contacts.active):
+        if len(contacts.active_keys):
             wall = new_index[contacts.last["wall"]]
             stays = wall >= 0
-            rows = contacts.active[stays]
+            rows = np.searchsorted(contacts.keys, contacts.active_keys[stays])  # the keys are ascending
             new_keys[rows] = (contacts.first[rows].astype(np.int64) * self._wall_arrays.n_surfaces
                               + self._wall_arrays.surface[wall[stays]])
-            contacts.active = rows
+            contacts.active_keys = new_keys[rows]
             contacts.last = {k: v[stays] for k, v in contacts.last.items()}
             contacts.last["wall"] = wall[stays]
         if self.track_energy:
@@ -649,11 +638,11 @@ class Simulation:
                     order = np.argsort(keys)
                     keys, first, second = keys[order], first[order], second[order]
             contact_set.history.remap(keys)
-            _remap_last_contacts(contact_set, keys)
+            contact_set.keys = keys
             contact_set.first, contact_set.second = first, second
-            contact_set.body_first = d.body[first]
-            contact_set.radius_first = d.radius[first]
             if is_wall:
+                contact_set.body_first = d.body[first]
+                contact_set.radius_first = d.radius[first]
                 walls = self._wall_arrays
                 wall = contact_set.row_wall[contact_set.run_start]  # a surface has one material
                 contact_set.body_second = np.full(len(first), -1)
@@ -664,7 +653,14 @@ class Simulation:
                 contact_set.effective_mass = 1.0 / inverse_mass[d.body[first]]
                 contact_set.radius_sum = d.radius[first]
                 contact_set.smaller_radius = d.radius[first]
+            elif self.kernel == "compiled":  # the same numbers in one compiled pass
+                (contact_set.body_first, contact_set.body_second, contact_set.radius_first, contact_set.radius_sum,
+                 contact_set.smaller_radius, contact_set.kn, contact_set.ks, contact_set.tan_friction,
+                 contact_set.effective_mass) = cell_list.pair_properties(
+                    first, second, d.body, d.radius, d.kn, d.ks, d.tan_friction, inverse_mass)
             else:
+                contact_set.body_first = d.body[first]
+                contact_set.radius_first = d.radius[first]
                 contact_set.body_second = d.body[second]
                 contact_set.kn = series_stiffness(d.kn[first], d.kn[second])
                 contact_set.ks = series_stiffness(d.ks[first], d.ks[second])
@@ -840,7 +836,7 @@ class Simulation:
             # keep the gap (< 0) of every candidate: the ledger's work in the step a contact
             # closes then uses the true displacement
             history.set("overlap", g.signed_overlap)
-        contact_set.active = rows
+        contact_set.active_keys = contact_set.keys[rows]
         contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
                             "normal_x": n_x, "normal_y": n_y,
                             "point_x": x[first] + a_x - (arm_x[first] if arm_x is not None else 0.0),
@@ -894,7 +890,7 @@ class Simulation:
             self.energy.dissipated_normal += work_n - (stored_n - stored_n_old)
             self.energy.dissipated_friction += work_s - (stored_s - stored_s_old)
             contact_set.stored = (stored_n, stored_s)
-        contact_set.active = rows
+        contact_set.active_keys = contact_set.keys[rows]
         contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
                             "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
         if is_wall:

@@ -68,38 +68,62 @@ def candidate_pairs(x, y, radius, body, fixed, excluded, skin):
     mask = size - 1
     column = np.empty(n, dtype=np.int64)
     row = np.empty(n, dtype=np.int64)
+    bucket = np.empty(n, dtype=np.int64)
     count = np.zeros(size + 1, dtype=np.int64)
     for i in range(n):
         column[i] = int((x[i] - x_min) / cell) + 1  # >= 1: the cells around stay >= 0
         row[i] = int((y[i] - y_min) / cell) + 1
-        count[_bucket(column[i], row[i], mask) + 1] += 1
+        bucket[i] = _bucket(column[i], row[i], mask)
+        count[bucket[i] + 1] += 1
     for b in range(size):  # counting sort of the discs by bucket: members[start[b]:start[b + 1]]
         count[b + 1] += count[b]
     start = count.copy()
     members = np.empty(n, dtype=np.int64)
     for i in range(n):
-        b = _bucket(column[i], row[i], mask)
-        members[count[b]] = i
-        count[b] += 1
+        members[count[bucket[i]]] = i
+        count[bucket[i]] += 1
+    # the members' numbers in member order, so that the inner loop reads memory in sequence
+    stride = np.int64(1) << 31
+    member_x = np.empty(n)
+    member_y = np.empty(n)
+    member_radius = np.empty(n)
+    member_cell = np.empty(n, dtype=np.int64)
+    member_body = np.empty(n, dtype=np.int64)
+    member_fixed = np.empty(n, dtype=np.bool_)
+    for m in range(n):
+        j = members[m]
+        member_x[m], member_y[m], member_radius[m] = x[j], y[j], radius[j]
+        member_cell[m] = column[j] * stride + row[j]
+        member_body[m], member_fixed[m] = body[j], fixed[j]
 
     capacity = 8 * n
     first = np.empty(capacity, dtype=np.int64)
     second = np.empty(capacity, dtype=np.int64)
     found = 0
     near = np.empty(64, dtype=np.int64)  # the partners of one disc, sorted before they are stored
+    margin = 1.0 + 1.0e-9  # the squared-distance pre-test keeps every pair the exact test keeps
     for i in range(n):
         n_near = 0
+        x_i, y_i, radius_i, body_i, fixed_i = x[i], y[i], radius[i], body[i], fixed[i]
         for dc in range(-1, 2):
             for dr in range(-1, 2):
                 c, r = column[i] + dc, row[i] + dr
+                target = c * stride + r
                 b = _bucket(c, r, mask)
                 for m in range(start[b], start[b + 1]):
+                    if member_cell[m] != target:  # another cell hashed into this bucket
+                        continue
                     j = members[m]
-                    if j <= i or column[j] != c or row[j] != r:  # each pair once; another cell in the bucket
+                    if j <= i:  # each pair once
                         continue
-                    if body[i] == body[j] or (fixed[i] and fixed[j]):
+                    dx = x_i - member_x[m]
+                    dy = y_i - member_y[m]
+                    reach = (radius_i + member_radius[m] + skin) * margin
+                    if dx * dx + dy * dy > reach * reach:
                         continue
-                    gap = math.hypot(x[i] - x[j], y[i] - y[j]) - radius[i] - radius[j]
+                    if body_i == member_body[m] or (fixed_i and member_fixed[m]):
+                        continue
+                    gap = math.hypot(dx, dy) - radius_i - member_radius[m]
                     if not gap < skin:
                         continue
                     if excluded.shape[0] and _is_excluded(i * n + j, excluded):
@@ -159,3 +183,37 @@ def moved_more_than(x, y, reference, limit):
         if dx * dx + dy * dy > limit2:
             return True
     return False
+
+
+@njit(cache=True)
+def pair_properties(first, second, disc_body, radius, kn, ks, tan_friction, inverse_mass):
+    """The per-candidate numbers of disc pairs (first[k], second[k]), in one pass (eqs 1-3).
+
+    Returns (body_first, body_second, radius_first, radius_sum, smaller_radius, K_n, K_s,
+    tan(phi_m), effective mass): K = k_a k_b / (k_a + k_b) in series (eqs 1-2), phi_m the smaller
+    friction angle (eq 3), m_eff = 1 / (1/m_a + 1/m_b) [kg]; the same arithmetic as the NumPy
+    expressions of ``Simulation._rebuild``.
+    """
+    n = first.shape[0]
+    body_first = np.empty(n, dtype=np.int64)
+    body_second = np.empty(n, dtype=np.int64)
+    radius_first = np.empty(n)
+    radius_sum = np.empty(n)
+    smaller_radius = np.empty(n)
+    kn_pair = np.empty(n)
+    ks_pair = np.empty(n)
+    tan_pair = np.empty(n)
+    effective_mass = np.empty(n)
+    for k in range(n):
+        a, b = first[k], second[k]
+        body_first[k] = disc_body[a]
+        body_second[k] = disc_body[b]
+        radius_first[k] = radius[a]
+        radius_sum[k] = radius[a] + radius[b]
+        smaller_radius[k] = min(radius[a], radius[b])
+        kn_pair[k] = kn[a] * kn[b] / (kn[a] + kn[b])
+        ks_pair[k] = ks[a] * ks[b] / (ks[a] + ks[b])
+        tan_pair[k] = min(tan_friction[a], tan_friction[b])
+        effective_mass[k] = 1.0 / (inverse_mass[disc_body[a]] + inverse_mass[disc_body[b]])
+    return (body_first, body_second, radius_first, radius_sum, smaller_radius, kn_pair, ks_pair, tan_pair,
+            effective_mass)
