@@ -20,6 +20,10 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
+from pydem_edu.state import BodyArrays
+
 STORED = ("kinetic_translation", "kinetic_rotation", "gravitational", "strain_normal", "strain_shear", "strain_bond")
 DISSIPATED = ("dissipated_normal", "dissipated_friction", "dissipated_damping", "dissipated_bond")
 
@@ -61,6 +65,31 @@ class EnergyLedger:
     def residual(self) -> float:
         """total - initial total [J]."""
         return 0.0 if self.initial_total is None else self.total - self.initial_total
+
+    def book_contacts(self, work_normal: float, work_shear: float, stored_before: tuple[float, float],
+                      stored_after: tuple[float, float]) -> None:
+        """One contact stage's step: dissipated = work done on its springs - change of their stored energy [J]."""
+        self.dissipated_normal += work_normal - (stored_after[0] - stored_before[0])
+        self.dissipated_friction += work_shear - (stored_after[1] - stored_before[1])
+
+    def book_state(self, bodies: BodyArrays, velocity: np.ndarray, omega: np.ndarray, potential: float,
+                   strain_normal: float, strain_shear: float) -> None:
+        """The stored terms after a step: kinetic energy of the mobile bodies at ``velocity``, ``omega``
+        (the mid-step values for leapfrog), the potential energy at the forces' positions, the springs."""
+        mobile = ~bodies.fixed
+        self.kinetic_translation = float(0.5 * np.sum(bodies.mass[mobile, None] * velocity[mobile] ** 2))
+        self.kinetic_rotation = float(0.5 * np.sum(bodies.inertia[mobile] * omega[mobile] ** 2))
+        self.gravitational = potential
+        self.strain_normal = strain_normal
+        self.strain_shear = strain_shear
+
+    def book_damping(self, dt: float, damping_force: np.ndarray, damping_moment: np.ndarray, velocity: np.ndarray,
+                     omega: np.ndarray) -> None:
+        """The work of the damping forces over one step of ``dt`` [s] at the mid-step velocities."""
+        self.dissipated_damping -= dt * float(np.sum(damping_force * velocity) + np.sum(damping_moment * omega))
+        if self.initial_total is None:
+            # the first step's ledger (time dt/2 for leapfrog) fixes the reference
+            self.initial_total = self.total
 
     def as_dict(self) -> dict[str, float]:
         d = asdict(self)

@@ -1,14 +1,16 @@
 """The Simulation: bodies + walls + contact models + integrator + damping, and the time loop.
 
-One time step, as data flowing one way (see docs/concepts.md):
+One time step, as data flowing one way, stage by stage (:mod:`pydem_edu.stages`, docs/concepts.md):
 
-    body state --> disc world positions --> [Verlet list, rebuilt when needed]
-      --> narrow phase (overlap, normal, contact point, relative velocity per contact)
-      --> contact laws (forces from geometry + history arrays)
-      --> reduce to body forces and moments (np.bincount) + gravity --> damping
-      --> integrator (v, x, omega, theta) --> checks, energy ledger, recorders
+    body state --> disc world positions --> neighbour search [Verlet list, rebuilt when needed]
+      --> contact stages, one per kind of pair (disc-disc, disc-wall): narrow phase, contact
+          laws from geometry + history arrays, reduction onto body forces and moments
+      --> bonds --> gravity --> damping --> integrator (v, x, omega, theta)
+      --> checks, energy ledger, recorders
 
-Every stage is a vectorized NumPy expression over arrays of discs or contacts.
+Every stage is a vectorized NumPy expression over arrays of discs or contacts (the reference
+text); with the compiled kernel the same arithmetic runs in compiled loops, many steps per call
+(:mod:`pydem_edu.compiled_steps`).  This module composes the stages and runs the loop.
 """
 
 from __future__ import annotations
@@ -20,33 +22,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contact_laws.base import ContactBatch, series_stiffness, stale_twin_reason
-from contact_laws.bond import Bond, BondBatch
+from contact_laws.base import stale_twin_reason
 from contact_laws.coulomb import Coulomb
 from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
 from pydem_edu import compiled_steps, timestep
 from pydem_edu.bodies.base import Body
-from pydem_edu.contacts import cell_list, narrow_phase
 from pydem_edu.contacts import compiled as _compiled  # Numba, a required dependency
-from pydem_edu.contacts.history import PairHistory, is_ascending
 from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
 from pydem_edu.damping import CundallLocalDamping, Damping, NoDamping
 from pydem_edu.energy import EnergyLedger
-from pydem_edu.errors import PreflightError, SimulationError
+from pydem_edu.errors import PreflightError
 from pydem_edu.integrators import Integrator, Leapfrog
 from pydem_edu.progress import ProgressBar
 from pydem_edu.recorders import Recorder
-from pydem_edu.state import BodyArrays, assemble
+from pydem_edu.stages import BondStage, DiscPairContacts, DiscWallContacts
+from pydem_edu.state import BodyArrays, BondArrays, assemble
 from pydem_edu.validation import require_in_range, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
-
-#: engine-kept history of every contact (beside the laws' own fields): the overlap of the last
-#: step (for dU_n), and, for the energy ledger, the applied forces and stored energies
-_ENGINE_FIELDS = ("overlap",)
-_LEDGER_FIELDS = ("applied_normal_force", "applied_shear_force", "stored_normal", "stored_shear")
-_EMPTY = np.zeros(0)
 
 
 @dataclass
@@ -80,34 +74,6 @@ class ContactArrays:
     @property
     def is_wall(self) -> np.ndarray:
         return self.wall >= 0
-
-
-class _ContactSet:
-    """Candidate pairs of one kind (particle-particle or particle-wall) and their history.
-
-    Particle pairs: ``first``, ``second`` are the two disc rows of each candidate.  Particle-wall
-    contacts are kept per (disc, surface) (:class:`~pydem_edu.walls.WallArrays`): ``first`` is the
-    disc, ``second`` the surface, and the candidate's walls are the geometry rows ``row_disc``,
-    ``row_wall`` from ``run_start[k]`` to the next run's start.
-    """
-
-    def __init__(self, model: ContactModel, track_energy: bool, compiled: bool = False) -> None:
-        self.model = model
-        self.history = PairHistory(model.history_fields + _ENGINE_FIELDS + (_LEDGER_FIELDS if track_energy else ()),
-                                   compiled=compiled)
-        self.first = np.zeros(0, dtype=np.int64)  # disc rows
-        self.second = np.zeros(0, dtype=np.int64)  # disc rows (pairs) or wall rows (walls)
-        self.kn = self.ks = self.tan_friction = self.effective_mass = np.zeros(0)
-        self.radius_sum = self.smaller_radius = self.radius_first = np.zeros(0)
-        self.body_first = self.body_second = np.zeros(0, dtype=np.int64)
-        self.stored = (0.0, 0.0)  # total stored normal and shear energy at the last step [J]
-        self.active_keys = np.zeros(0, dtype=np.int64)  # keys of the contacts in force at the last step
-        self.last: dict[str, np.ndarray] = {}  # their numbers, in the order of active_keys
-        self.keys = np.zeros(0, dtype=np.int64)  # pair key of every candidate row
-        self.row_disc = self.row_wall = self.run_start = np.zeros(0, dtype=np.int64)  # wall candidates only
-
-    def __len__(self) -> int:
-        return len(self.first)
 
 
 class Simulation:
@@ -193,8 +159,8 @@ class Simulation:
         self.recorders = list(recorders)
         self.kernel = self._choose_kernel(kernel)
 
-        self.bodies, self.discs, self.bonds, bond_laws = assemble(bodies)
-        self._bond_laws: list[Bond] = [law or self.particle_model.bond for law in bond_laws]
+        self.bodies, self.discs, bonds, bond_laws = assemble(bodies)
+        self._bond_stage = BondStage(bonds, [law or self.particle_model.bond for law in bond_laws], self.track_energy)
         self._wall_arrays = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
         self._has_offsets = bool(np.any(self.discs.offset != 0.0))
         self._disc_fixed = self.bodies.fixed[self.discs.body]
@@ -203,8 +169,11 @@ class Simulation:
         )
         compiled = self.kernel == "compiled"
         self._neighbours = NeighbourList(self.skin, search="cells" if compiled else "kdtree")
-        self._pairs = _ContactSet(self.particle_model, self.track_energy, compiled)
-        self._wall_contacts = _ContactSet(self.wall_model, self.track_energy, compiled)
+        clock = lambda: (self.step_count, self.time)  # noqa: E731  (what an error names)
+        self._pairs = DiscPairContacts(self.particle_model, self.track_energy, compiled, self.max_overlap_fraction,
+                                       clock)
+        self._wall_contacts = DiscWallContacts(self.wall_model, self.track_energy, compiled,
+                                               self.max_overlap_fraction, clock)
 
         self.time = 0.0
         self.step_count = 0
@@ -221,13 +190,11 @@ class Simulation:
         self.preflight_report.dt = self.dt
         timestep.check(self.preflight_report, self.dt, self.max_self_weight_overlap)
 
-        self.broken_bonds = 0
-        self._bond_state: dict[str, np.ndarray] | None = None
         self._one_disc_per_body = len(self.discs) == len(self.bodies) and bool(
             np.all(self.discs.body == np.arange(len(self.bodies))))
         self._gravity_on_mobile = self.gravity[None, :] * (~self.bodies.fixed)[:, None]
         positions = self._disc_positions()
-        self._set_bond_rest_lengths(positions)
+        self._bond_stage.set_rest_lengths(positions, self.discs)
         self._rebuild(positions)
         self._check_initial_overlaps(initial_overlap_tolerance)
 
@@ -259,6 +226,16 @@ class Simulation:
             self._restart_integrator()  # cached accelerations were damped the old way
 
     @property
+    def bonds(self) -> BondArrays:
+        """The intact bonds of the clusters (one row per bond)."""
+        return self._bond_stage.bonds
+
+    @property
+    def broken_bonds(self) -> int:
+        """How many bonds have broken since the start."""
+        return self._bond_stage.broken
+
+    @property
     def contacts(self) -> ContactArrays:
         """Contacts in force at the last force evaluation (particle pairs, then wall contacts)."""
         parts = []
@@ -266,9 +243,7 @@ class Simulation:
             last = contact_set.last
             if not last:
                 continue
-            # a contact's key names its discs: a * n_discs + b (pairs), disc * n_surfaces + surface (walls)
-            divisor = self._wall_arrays.n_surfaces if is_wall else len(self.discs)
-            disc_a, second = np.divmod(contact_set.active_keys, divisor)
+            disc_a, second = contact_set.contact_discs(len(self.discs), self._wall_arrays.n_surfaces)
             parts.append(
                 dict(
                     body_a=self.discs.body[disc_a],
@@ -335,7 +310,7 @@ class Simulation:
             if status == compiled_steps.REBUILD:
                 self._rebuild(self._disc_positions())
             elif status == compiled_steps.NOT_FINITE:
-                self._check_finite()  # raises, naming the body
+                timestep.check_finite(self.bodies, self.step_count, self.time)  # raises, naming the body
             elif status != compiled_steps.DONE:
                 raise AssertionError(f"compiled steps returned status {status}")  # overlaps raise inside
         return done_total
@@ -343,17 +318,6 @@ class Simulation:
     def _run_compiled_steps(self, max_steps: int) -> tuple[int, int]:
         b, d, w = self.bodies, self.discs, self._wall_arrays
         pairs, walls = self._pairs, self._wall_contacts
-
-        def contact_set_arrays(contact_set: _ContactSet) -> tuple:
-            return (contact_set.first, contact_set.second, contact_set.body_first, contact_set.body_second,
-                    contact_set.radius_first, contact_set.radius_sum, contact_set.smaller_radius, contact_set.kn,
-                    contact_set.ks, contact_set.tan_friction, contact_set.effective_mass)
-
-        def law(contact_set: _ContactSet, name: str) -> tuple:
-            normal_code, (p0, p1), tangential_code, q0 = self._law_codes[name]
-            model = contact_set.model
-            return (normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
-                    len(model.normal.history_fields), len(model.tangential.history_fields))
 
         e = self.energy
         ledger = np.array([e.dissipated_normal, e.dissipated_friction, e.dissipated_damping])
@@ -366,27 +330,23 @@ class Simulation:
             b.position, b.velocity, b.angle, b.angular_velocity, b.mass, b.inverse_mass, b.inverse_inertia,
             self._gravity_on_mobile, ~b.fixed, self.gravity, d.body, d.offset, direct, self._has_offsets,
             self._neighbours._reference, 0.5 * self.skin, chi, self.track_energy, self.max_overlap_fraction,
-            contact_set_arrays(pairs), pairs.history.values, law(pairs, "particle_model"),
-            (*contact_set_arrays(walls), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
-            law(walls, "wall_model"),
+            pairs.compiled_arrays(), pairs.history.values, pairs.law_parameters(self._law_codes["particle_model"]),
+            (*walls.compiled_arrays(), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
+            walls.law_parameters(self._law_codes["wall_model"]),
             (w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner),
             ledger, stored)
-        for status_set, contact_set, last, is_wall in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last, False),
-                                                       (compiled_steps.OVERLAP_WALLS, walls, wall_last, True)):
+        for status_set, stage, last in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last),
+                                        (compiled_steps.OVERLAP_WALLS, walls, wall_last)):
             if status == status_set:
                 rows, overlap, n_x, n_y = last[:4]
-                self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y,
-                                                                 wall=last[8] if is_wall else None), is_wall)
+                stage.overlap_error(ContactGeometry(rows, overlap, n_x, n_y, wall=last[8] if len(last) > 8 else None))
         if done == 0:
             return 0, status
         pairs.history.values, walls.history.values = pair_history, wall_history
-        for contact_set, last, is_wall in ((pairs, pair_last, False), (walls, wall_last, True)):
+        for stage, last in ((pairs, pair_last), (walls, wall_last)):
             rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y = last[:8]
-            contact_set.active_keys = contact_set.keys[rows]
-            contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
-                                "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
-            if is_wall:
-                contact_set.last["wall"] = last[8]
+            stage._keep_last(rows, overlap, normal_force, shear_force, n_x, n_y, point_x, point_y,
+                             last[8] if len(last) > 8 else None)
         for _ in range(done):  # the same floating-point sum as one step at a time
             self.time += self.dt
         self.step_count += done
@@ -397,7 +357,7 @@ class Simulation:
             e.dissipated_normal, e.dissipated_friction, e.dissipated_damping = (float(v) for v in ledger)
             pairs.stored, walls.stored = (float(stored[0]), float(stored[1])), (float(stored[2]), float(stored[3]))
             self._potential = float(potential)
-            self._set_state_energy(velocity_before, omega_before)
+            self._book_state_energy(velocity_before, omega_before)
         return done, status
 
     def _python_step(self) -> None:
@@ -407,9 +367,10 @@ class Simulation:
         self.integrator.step(self.bodies, self._compute_forces, self.dt)
         self.time += self.dt
         self.step_count += 1
-        self._check_finite()
+        timestep.check_finite(self.bodies, self.step_count, self.time)
         if self.track_energy:
-            self._update_energy(velocity_before, omega_before)
+            velocity, omega = self._book_state_energy(velocity_before, omega_before)
+            self.energy.book_damping(self.dt, self._damping_force, self._damping_moment, velocity, omega)
         for recorder in self.recorders:
             if self.step_count % recorder.every == 0:
                 recorder(self)
@@ -483,29 +444,7 @@ class Simulation:
         self._restart_integrator()
 
     def _carry_wall_contacts(self, new_index: np.ndarray) -> None:
-        """Re-key the wall contacts in force for the new wall arrays (``new_index``: old wall row ->
-        new row, -1 if deleted); the next rebuild moves their history to the new rows.  The
-        energy still stored in the deleted walls' contacts is lost with them (booked as dissipated)."""
-        contacts = self._wall_contacts
-        new_keys = np.full(len(contacts.keys), -1, dtype=np.int64)  # -1: matches no new candidate
-        if len(contacts.active_keys):
-            wall = new_index[contacts.last["wall"]]
-            stays = wall >= 0
-            rows = np.searchsorted(contacts.keys, contacts.active_keys[stays])  # the keys are ascending
-            new_keys[rows] = (contacts.first[rows].astype(np.int64) * self._wall_arrays.n_surfaces
-                              + self._wall_arrays.surface[wall[stays]])
-            contacts.active_keys = new_keys[rows]
-            contacts.last = {k: v[stays] for k, v in contacts.last.items()}
-            contacts.last["wall"] = wall[stays]
-        if self.track_energy:
-            data = contacts.history.data
-            lost = new_keys < 0
-            lost_normal, lost_shear = float(np.sum(data["stored_normal"][lost])), float(np.sum(data["stored_shear"][lost]))
-            self.energy.dissipated_normal += lost_normal
-            self.energy.dissipated_friction += lost_shear
-            contacts.stored = (contacts.stored[0] - lost_normal, contacts.stored[1] - lost_shear)
-        contacts.history.keys = new_keys
-        contacts.keys = new_keys
+        self._wall_contacts.rekey_for_new_walls(new_index, self._wall_arrays, self.energy)
 
     def _restart_integrator(self) -> None:
         """After a change of the system between steps: the integrator forgets what it carried over,
@@ -613,98 +552,29 @@ class Simulation:
         off = self.discs.offset
         return c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]
 
-    def _set_bond_rest_lengths(self, positions: np.ndarray) -> None:
-        a, b = self.bonds.disc_a, self.bonds.disc_b
-        distance = np.hypot(*(positions[a] - positions[b]).T)
-        self.bonds.rest_overlap = self.discs.radius[a] + self.discs.radius[b] - distance
-
     def _rebuild(self, positions: np.ndarray) -> None:
-        n = len(self.discs)
-        excluded = pair_keys(self.bonds.disc_a, self.bonds.disc_b, n)
+        """The neighbour search: new candidates for both contact stages (their history carried over)."""
+        excluded = pair_keys(self.bonds.disc_a, self.bonds.disc_b, len(self.discs))
         candidates = self._neighbours.build(
             positions, self.discs.radius, self.discs.body, self._disc_fixed, excluded, self._wall_arrays
         )
-        d, inverse_mass = self.discs, self.bodies.inverse_mass
-        for contact_set, first, second, is_wall in (
-            (self._pairs, candidates.disc_a, candidates.disc_b, False),
-            (self._wall_contacts, candidates.wall_disc, candidates.wall, True),
-        ):
-            if is_wall:  # one candidate per (disc, surface): a run of (disc, wall) rows
-                first, second = self._wall_runs(contact_set, first, second)
-                keys = first.astype(np.int64) * self._wall_arrays.n_surfaces + second
-            else:  # sorted by key: the history carry-over needs no sort, and gathers run in memory order
-                keys = pair_keys(first, second, n)
-                if not is_ascending(keys):  # the cell list gives them in order already
-                    order = np.argsort(keys)
-                    keys, first, second = keys[order], first[order], second[order]
-            contact_set.history.remap(keys)
-            contact_set.keys = keys
-            contact_set.first, contact_set.second = first, second
-            if is_wall:
-                contact_set.body_first = d.body[first]
-                contact_set.radius_first = d.radius[first]
-                walls = self._wall_arrays
-                wall = contact_set.row_wall[contact_set.run_start]  # a surface has one material
-                contact_set.body_second = np.full(len(first), -1)
-                contact_set.kn = series_stiffness(d.kn[first], walls.kn[wall])
-                contact_set.ks = series_stiffness(d.ks[first], walls.ks[wall])
-                # eq 3 with the substratum's delta in place of phi_mj: min(phi_m, delta)
-                contact_set.tan_friction = np.minimum(d.tan_friction[first], walls.tan_friction[wall])
-                contact_set.effective_mass = 1.0 / inverse_mass[d.body[first]]
-                contact_set.radius_sum = d.radius[first]
-                contact_set.smaller_radius = d.radius[first]
-            elif self.kernel == "compiled":  # the same numbers in one compiled pass
-                (contact_set.body_first, contact_set.body_second, contact_set.radius_first, contact_set.radius_sum,
-                 contact_set.smaller_radius, contact_set.kn, contact_set.ks, contact_set.tan_friction,
-                 contact_set.effective_mass) = cell_list.pair_properties(
-                    first, second, d.body, d.radius, d.kn, d.ks, d.tan_friction, inverse_mass)
-            else:
-                contact_set.body_first = d.body[first]
-                contact_set.radius_first = d.radius[first]
-                contact_set.body_second = d.body[second]
-                contact_set.kn = series_stiffness(d.kn[first], d.kn[second])
-                contact_set.ks = series_stiffness(d.ks[first], d.ks[second])
-                contact_set.tan_friction = np.minimum(d.tan_friction[first], d.tan_friction[second])  # eq 3
-                contact_set.effective_mass = 1.0 / (inverse_mass[d.body[first]] + inverse_mass[d.body[second]])
-                contact_set.radius_sum = d.radius[first] + d.radius[second]
-                contact_set.smaller_radius = np.minimum(d.radius[first], d.radius[second])
-
-    def _wall_runs(self, contact_set: _ContactSet, disc: np.ndarray, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Group the broad phase's (disc, wall) rows into runs of one disc and one surface.
-
-        Stores the rows (ordered by disc, surface, wall) and the runs' starts in ``contact_set``;
-        returns the disc and the surface of each run.
-        """
-        surface = self._wall_arrays.surface
-        order = np.lexsort((wall, surface[wall], disc))
-        disc, wall = disc[order], wall[order]
-        key = disc.astype(np.int64) * self._wall_arrays.n_surfaces + surface[wall]
-        run_start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, dtype=np.int64)
-        contact_set.row_disc, contact_set.row_wall, contact_set.run_start = disc, wall, run_start
-        return disc[run_start], surface[wall[run_start]]
-
-    def _geometry(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray, is_wall: bool,
-                  signed_overlap: bool = False) -> ContactGeometry:
-        if is_wall:
-            return narrow_phase.disc_walls(x, y, contact_set.row_disc, contact_set.row_wall, contact_set.run_start,
-                                           contact_set.radius_sum, self._wall_arrays, signed_overlap)
-        return narrow_phase.disc_pairs(x, y, contact_set.first, contact_set.second, contact_set.radius_sum,
-                                       signed_overlap)
+        inverse_mass = self.bodies.inverse_mass
+        self._pairs.set_candidates(candidates.disc_a, candidates.disc_b, self.discs, inverse_mass)
+        self._wall_contacts.set_candidates(candidates.wall_disc, candidates.wall, self.discs, inverse_mass,
+                                           self._wall_arrays)
 
     def _check_initial_overlaps(self, tolerance: float) -> None:
         x, y = self._disc_coordinates()
-        for contact_set, is_wall in ((self._pairs, False), (self._wall_contacts, True)):
-            g = self._geometry(contact_set, x, y, is_wall)
-            ratio = g.overlap / contact_set.smaller_radius[g.rows]
+        for stage in (self._pairs, self._wall_contacts):
+            g = stage.geometry(x, y, self._wall_arrays)
+            ratio = g.overlap / stage.smaller_radius[g.rows]
             if np.any(ratio > tolerance):
                 k = int(np.argmax(ratio))
                 row = g.rows[k]
-                body_a = int(contact_set.body_first[row])
-                other = f"wall {int(g.wall[k])}" if is_wall else f"body {int(contact_set.body_second[row])}"
                 raise ValueError(
-                    f"bodies start overlapping: body {body_a} and {other} overlap by {g.overlap[k]:.4g} m = "
-                    f"{ratio[k]:.3g} of the smaller radius (allowed: initial_overlap_tolerance = {tolerance:g}); "
-                    f"{int(np.sum(ratio > tolerance))} such pair(s)"
+                    f"bodies start overlapping: body {int(stage.body_first[row])} and {stage.describe_other(row, k, g)} "
+                    f"overlap by {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the smaller radius (allowed: "
+                    f"initial_overlap_tolerance = {tolerance:g}); {int(np.sum(ratio > tolerance))} such pair(s)"
                 )
 
     # ------------------------------------------------------------------ forces
@@ -728,27 +598,36 @@ class Simulation:
         return "compiled"
 
     def _compute_forces(self, state: BodyArrays) -> tuple[np.ndarray, np.ndarray]:
+        """The force stages at the current positions: contacts, bonds, gravity, damping."""
         x, y, arm_x, arm_y = self._disc_coordinates_and_arms()
         if self._neighbours.needs_rebuild(x, y):
             self._rebuild(np.column_stack([x, y]))
         n = len(state)
+        walls, dt, increment = self._wall_arrays, self.dt, self._increment_dt
         if self.kernel == "compiled":
+            x, y = np.ascontiguousarray(x), np.ascontiguousarray(y)  # one compiled signature (C arrays)
             force = np.zeros((n, 2))
             moment = np.zeros(n)
-            self._compiled_contact_forces(self._pairs, x, y, arm_x, arm_y, False, force, moment)
-            self._compiled_contact_forces(self._wall_contacts, x, y, arm_x, arm_y, True, force, moment)
+            self._pairs.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment,
+                                            self._law_codes["particle_model"], self.energy, force, moment)
+            self._wall_contacts.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment,
+                                                    self._law_codes["wall_model"], self.energy, force, moment)
             if len(self.bonds):
-                bodies, f_x, f_y, m = self._bond_forces(x, y, arm_x, arm_y)
+                (bodies, f_x, f_y, m), broke = self._bond_stage.forces(x, y, arm_x, arm_y, state, self.discs,
+                                                                       increment, self.energy)
                 force[:, 0] += np.bincount(bodies, weights=f_x, minlength=n)
                 force[:, 1] += np.bincount(bodies, weights=f_y, minlength=n)
                 moment += np.bincount(bodies, weights=m, minlength=n)
+                if broke:
+                    self._neighbours.invalidate()  # the freed pairs become ordinary contacts
         else:
-            pieces = [
-                self._contact_forces(self._pairs, x, y, arm_x, arm_y, is_wall=False),
-                self._contact_forces(self._wall_contacts, x, y, arm_x, arm_y, is_wall=True),
-            ]
+            pieces = [stage.forces(x, y, arm_x, arm_y, state, walls, dt, increment, self.energy)
+                      for stage in (self._pairs, self._wall_contacts)]
             if len(self.bonds):
-                pieces.append(self._bond_forces(x, y, arm_x, arm_y))
+                piece, broke = self._bond_stage.forces(x, y, arm_x, arm_y, state, self.discs, increment, self.energy)
+                pieces.append(piece)
+                if broke:
+                    self._neighbours.invalidate()  # the freed pairs become ordinary contacts
             bodies = np.concatenate([p[0] for p in pieces])
             force = np.empty((n, 2))
             force[:, 0] = np.bincount(bodies, weights=np.concatenate([p[1] for p in pieces]), minlength=n)
@@ -765,258 +644,8 @@ class Simulation:
         self._increment_dt = self.dt
         return damped_force, damped_moment
 
-    def _contact_kinematics(self, body_a: np.ndarray, reach_a: np.ndarray,
-                            body_b: np.ndarray | None, reach_b: np.ndarray | None, normal_x: np.ndarray,
-                            normal_y: np.ndarray, disc_a: np.ndarray, disc_b: np.ndarray | None,
-                            arm_x: np.ndarray | None, arm_y: np.ndarray | None):
-        """Arms (centre of mass -> contact point) of both bodies and the relative velocity there.
-
-        The contact point lies on the normal, ``reach_a`` from disc a's centre (and ``reach_b``
-        from disc b's), mid-way through the overlap.  Returns
-        (a_x, a_y, b_x, b_y, v_x, v_y) with v = (v_a + omega_a x arm_a) - (v_b + omega_b x arm_b).
-        """
-        velocity, omega = self.bodies.velocity, self.bodies.angular_velocity
-        a_x, a_y = -normal_x * reach_a, -normal_y * reach_a
-        if arm_x is not None:
-            a_x, a_y = a_x + arm_x[disc_a], a_y + arm_y[disc_a]
-        w = omega[body_a]
-        v_x = velocity[body_a, 0] - w * a_y
-        v_y = velocity[body_a, 1] + w * a_x
-        if body_b is None:
-            return a_x, a_y, None, None, v_x, v_y
-        b_x, b_y = normal_x * reach_b, normal_y * reach_b
-        if arm_x is not None:
-            b_x, b_y = b_x + arm_x[disc_b], b_y + arm_y[disc_b]
-        w = omega[body_b]
-        v_x = v_x - (velocity[body_b, 0] - w * b_y)
-        v_y = v_y - (velocity[body_b, 1] + w * b_x)
-        return a_x, a_y, b_x, b_y, v_x, v_y
-
-    def _contact_forces(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray,
-                        arm_x: np.ndarray | None, arm_y: np.ndarray | None, is_wall: bool):
-        """Forces of one contact set; returns (body rows, f_x, f_y, moment) contributions."""
-        g = self._geometry(contact_set, x, y, is_wall, signed_overlap=self.track_energy)
-        rows, overlap, n_x, n_y = g.rows, g.overlap, g.normal_x, g.normal_y
-        history = contact_set.history
-        previous = history.gather(rows)
-        first = contact_set.first[rows]
-        body_a = contact_set.body_first[rows]
-        radius_a = contact_set.radius_first[rows]
-        if is_wall:
-            body_b = second = reach_b = None
-        else:
-            body_b = contact_set.body_second[rows]
-            second = contact_set.second[rows]
-            reach_b = contact_set.radius_sum[rows] - radius_a - 0.5 * overlap
-        a_x, a_y, b_x, b_y, v_x, v_y = self._contact_kinematics(
-            body_a, radius_a - 0.5 * overlap, body_b, reach_b, n_x, n_y, first, second, arm_x, arm_y)
-        batch = ContactBatch(
-            overlap=overlap,
-            overlap_increment=overlap - np.maximum(previous["overlap"], 0.0),
-            normal_rate=-(v_x * n_x + v_y * n_y),
-            shear_increment=(n_x * v_y - n_y * v_x) * self._increment_dt,  # v . t with t = (-n_y, n_x)
-            kn=contact_set.kn[rows],
-            ks=contact_set.ks[rows],
-            tan_friction=contact_set.tan_friction[rows],
-            effective_mass=contact_set.effective_mass[rows],
-            dt=self.dt,
-        )
-        normal_force, shear_force, new_history = contact_set.model.forces(batch, previous)
-        if np.any(overlap > self.max_overlap_fraction * contact_set.smaller_radius[rows]):
-            self._overlap_error(contact_set, g, is_wall)
-        new_history["overlap"] = overlap
-        if self.track_energy:
-            new_history["applied_normal_force"] = normal_force
-            new_history["applied_shear_force"] = shear_force
-            stored_n, stored_s = contact_set.model.stored_energy(batch, normal_force, shear_force, new_history)
-            new_history["stored_normal"], new_history["stored_shear"] = stored_n, stored_s
-            self._book_contact_energy(contact_set, g, batch, normal_force, shear_force, previous, stored_n, stored_s)
-        history.scatter(rows, new_history)
-        if g.signed_overlap is not None:
-            # keep the gap (< 0) of every candidate: the ledger's work in the step a contact
-            # closes then uses the true displacement
-            history.set("overlap", g.signed_overlap)
-        contact_set.active_keys = contact_set.keys[rows]
-        contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
-                            "normal_x": n_x, "normal_y": n_y,
-                            "point_x": x[first] + a_x - (arm_x[first] if arm_x is not None else 0.0),
-                            "point_y": y[first] + a_y - (arm_y[first] if arm_y is not None else 0.0)}
-        if is_wall:
-            contact_set.last["wall"] = g.wall
-
-        f_x = normal_force * n_x - shear_force * n_y
-        f_y = normal_force * n_y + shear_force * n_x
-        moment_a = a_x * f_y - a_y * f_x
-        if is_wall:
-            return body_a, f_x, f_y, moment_a
-        moment_b = b_y * f_x - b_x * f_y
-        return (np.concatenate([body_a, body_b]), np.concatenate([f_x, -f_x]),
-                np.concatenate([f_y, -f_y]), np.concatenate([moment_a, moment_b]))
-
-    def _compiled_contact_forces(self, contact_set: _ContactSet, x: np.ndarray, y: np.ndarray,
-                                 arm_x: np.ndarray | None, arm_y: np.ndarray | None, is_wall: bool,
-                                 force: np.ndarray, moment: np.ndarray) -> None:
-        """:meth:`_contact_forces` through the compiled loop; adds to ``force`` and ``moment`` in place."""
-        track = self.track_energy
-        if is_wall:
-            w = self._wall_arrays
-            rows, overlap, n_x, n_y, wall, signed = _compiled.disc_walls(
-                x, y, contact_set.row_disc, contact_set.row_wall, contact_set.run_start, contact_set.radius_sum,
-                w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner, track)
-        else:
-            wall = None
-            rows, overlap, n_x, n_y, signed = _compiled.disc_pairs(
-                x, y, contact_set.first, contact_set.second, contact_set.radius_sum, track)
-        history = contact_set.history
-        model = contact_set.model
-        normal_code, (p0, p1), tangential_code, q0 = self._law_codes["wall_model" if is_wall else "particle_model"]
-        (new, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
-         worst) = _compiled.contact_forces(
-            is_wall, rows, overlap, n_x, n_y, signed,
-            contact_set.first, contact_set.second, contact_set.body_first, contact_set.body_second,
-            contact_set.radius_first, contact_set.radius_sum, contact_set.smaller_radius,
-            contact_set.kn, contact_set.ks, contact_set.tan_friction, contact_set.effective_mass,
-            x, y, _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
-            self.bodies.velocity, self.bodies.angular_velocity,
-            history.values, len(model.normal.history_fields), len(model.tangential.history_fields), track,
-            normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
-            self.dt, self._increment_dt, self.max_overlap_fraction, force, moment)
-        if worst >= 0:
-            self._overlap_error(contact_set, ContactGeometry(rows, overlap, n_x, n_y, wall=wall if is_wall else None),
-                                is_wall)
-        history.values = new
-        if track:
-            stored_n_old, stored_s_old = contact_set.stored
-            self.energy.dissipated_normal += work_n - (stored_n - stored_n_old)
-            self.energy.dissipated_friction += work_s - (stored_s - stored_s_old)
-            contact_set.stored = (stored_n, stored_s)
-        contact_set.active_keys = contact_set.keys[rows]
-        contact_set.last = {"overlap": overlap, "normal_force": normal_force, "shear_force": shear_force,
-                            "normal_x": n_x, "normal_y": n_y, "point_x": point_x, "point_y": point_y}
-        if is_wall:
-            contact_set.last["wall"] = wall
-
-    def _overlap_error(self, contact_set: _ContactSet, g: ContactGeometry, is_wall: bool) -> None:
-        ratio = g.overlap / contact_set.smaller_radius[g.rows]
-        k = int(np.argmax(ratio))
-        row = g.rows[k]
-        body = int(contact_set.body_first[row])
-        other = f"wall {int(g.wall[k])}" if is_wall else f"body {int(contact_set.body_second[row])}"
-        raise SimulationError(
-            f"overlap of {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the radius between body {body} and {other} "
-            f"exceeds max_overlap_fraction = {self.max_overlap_fraction:g}: contacts too soft for these speeds, "
-            "or dt too large",
-            step=self.step_count, time=self.time, body=body,
-        )
-
-    def _book_contact_energy(self, contact_set: _ContactSet, g: ContactGeometry, batch: ContactBatch,
-                             normal_force: np.ndarray, shear_force: np.ndarray, previous: dict[str, np.ndarray],
-                             stored_n: np.ndarray, stored_s: np.ndarray) -> None:
-        """Dissipation of this step = work done on the contacts - change of their stored energy."""
-        data = contact_set.history.data
-        # normal work over every candidate that was or is in contact (opened contacts included)
-        old_force = data["applied_normal_force"]
-        new_force = np.zeros(len(old_force))
-        new_force[g.rows] = normal_force
-        was_or_is = np.flatnonzero((old_force != 0.0) | (new_force != 0.0))
-        work_n = 0.5 * np.sum((old_force[was_or_is] + new_force[was_or_is])
-                              * (g.signed_overlap[was_or_is] - data["overlap"][was_or_is]))
-        work_s = -0.5 * np.sum((previous["applied_shear_force"] + shear_force) * batch.shear_increment)
-        stored_n_old, stored_s_old = contact_set.stored
-        stored_n_new, stored_s_new = float(np.sum(stored_n)), float(np.sum(stored_s))
-        self.energy.dissipated_normal += work_n - (stored_n_new - stored_n_old)
-        self.energy.dissipated_friction += work_s - (stored_s_new - stored_s_old)
-        contact_set.stored = (stored_n_new, stored_s_new)
-
-    def _bond_forces(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray | None, arm_y: np.ndarray | None):
-        """Forces and moments of the intact bonds; breaks those past their strength."""
-        bonds = self.bonds
-        a, b = bonds.disc_a, bonds.disc_b
-        d_x, d_y = x[a] - x[b], y[a] - y[b]
-        distance = np.sqrt(d_x * d_x + d_y * d_y)
-        n_x, n_y = d_x / distance, d_y / distance
-        radius_a, radius_b = self.discs.radius[a], self.discs.radius[b]
-        overlap = radius_a + radius_b - distance
-        body_a, body_b = self.discs.body[a], self.discs.body[b]
-        a_x, a_y, b_x, b_y, v_x, v_y = self._contact_kinematics(
-            body_a, radius_a - 0.5 * overlap, body_b, radius_b - 0.5 * overlap, n_x, n_y, a, b, arm_x, arm_y)
-        omega = self.bodies.angular_velocity
-        batch = BondBatch(
-            stretch=overlap - bonds.rest_overlap,
-            shear_increment=(n_x * v_y - n_y * v_x) * self._increment_dt,
-            rotation_increment=(omega[body_a] - omega[body_b]) * self._increment_dt,
-            kn=bonds.kn, ks=bonds.ks, radius=bonds.radius,
-        )
-        normal_force, shear_force, moment = np.empty(len(bonds)), np.empty(len(bonds)), np.empty(len(bonds))
-        intact = np.empty(len(bonds), dtype=bool)
-        stored = np.zeros(len(bonds))
-        for k, law in enumerate(self._bond_laws):  # one pass per distinct bond law (usually one)
-            rows = np.flatnonzero(bonds.law == k)
-            sub = BondBatch(**{f: getattr(batch, f)[rows] for f in batch.__dataclass_fields__})
-            fn, fs, m, ok, history = law.bond_forces(sub, {"shear_force": bonds.shear_force[rows],
-                                                           "moment": bonds.moment[rows]})
-            normal_force[rows], shear_force[rows], moment[rows], intact[rows] = fn, fs, m, ok
-            bonds.shear_force[rows], bonds.moment[rows] = history["shear_force"], history["moment"]
-            if self.track_energy:
-                stored[rows] = law.stored_energy(sub, fn, fs, m)
-        if self.track_energy:
-            self._book_bond_energy(batch, normal_force, shear_force, moment, stored, intact)
-        f_x = normal_force * n_x - shear_force * n_y
-        f_y = normal_force * n_y + shear_force * n_x
-        moment_a = a_x * f_y - a_y * f_x + moment
-        moment_b = b_y * f_x - b_x * f_y - moment
-        result = (np.concatenate([body_a, body_b]), np.concatenate([f_x, -f_x]),
-                  np.concatenate([f_y, -f_y]), np.concatenate([moment_a, moment_b]))
-        if not np.all(intact):
-            self.broken_bonds += int(np.sum(~intact))
-            bonds.keep(intact)
-            if self.track_energy:
-                self._bond_state = {k: v[intact] for k, v in self._bond_state.items()}
-            self._neighbours.invalidate()  # the freed pairs become ordinary contacts
-        return result
-
-    def _book_bond_energy(self, batch: BondBatch, normal_force: np.ndarray, shear_force: np.ndarray,
-                          moment: np.ndarray, stored: np.ndarray, intact: np.ndarray) -> None:
-        state = self._bond_state
-        if state is None or len(state["normal_force"]) != len(normal_force):
-            state = {"normal_force": np.zeros(len(normal_force)), "shear_force": np.zeros(len(normal_force)),
-                     "moment": np.zeros(len(normal_force)), "stretch": batch.stretch.copy(), "stored": stored.copy()}
-        # work done on the bonds by the bodies in this step (trapezoid rule)
-        work = 0.5 * np.sum((state["normal_force"] + normal_force) * (batch.stretch - state["stretch"]))
-        work -= 0.5 * np.sum((state["shear_force"] + shear_force) * batch.shear_increment)
-        work -= 0.5 * np.sum((state["moment"] + moment) * batch.rotation_increment)
-        self.energy.strain_bond = float(np.sum(stored[intact]))
-        # the energy of bonds that broke in this step is released: booked as bond dissipation
-        self.energy.dissipated_bond += work - (self.energy.strain_bond - float(np.sum(state["stored"])))
-        self._bond_state = {"normal_force": normal_force, "shear_force": shear_force, "moment": moment,
-                            "stretch": batch.stretch, "stored": stored}
-
-    # ------------------------------------------------------------------ checks and energy
-    def _check_finite(self) -> None:
-        b = self.bodies
-        total = float(np.sum(b.position)) + float(np.sum(b.velocity)) + float(np.sum(b.angular_velocity))
-        if math.isfinite(total):
-            return
-        bad = ~(np.all(np.isfinite(b.position), axis=1) & np.all(np.isfinite(b.velocity), axis=1)
-                & np.isfinite(b.angular_velocity))
-        body = int(np.flatnonzero(bad)[0])
-        raise SimulationError(
-            f"body {body} has a non-finite position or velocity (position={b.position[body]}, "
-            f"velocity={b.velocity[body]}); {int(bad.sum())} bodies affected",
-            step=self.step_count, time=self.time, body=body,
-        )
-
-    def _update_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> None:
-        velocity, omega = self._set_state_energy(velocity_before, omega_before)
-        e = self.energy
-        e.dissipated_damping -= self.dt * float(
-            np.sum(self._damping_force * velocity) + np.sum(self._damping_moment * omega)
-        )
-        if e.initial_total is None:
-            # the first step's ledger (time dt/2 for leapfrog) fixes the reference
-            e.initial_total = e.total
-
-    def _set_state_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    # ------------------------------------------------------------------ energy
+    def _book_state_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Kinetic, gravitational and strain energy of the last step; returns the velocities they used."""
         b = self.bodies
         if self.integrator.velocities_at_half_step:
@@ -1024,12 +653,7 @@ class Simulation:
             omega = 0.5 * (omega_before + b.angular_velocity)
         else:
             velocity, omega = b.velocity, b.angular_velocity
-        mobile = ~b.fixed
-        e = self.energy
-        e.kinetic_translation = float(0.5 * np.sum(b.mass[mobile, None] * velocity[mobile] ** 2))
-        e.kinetic_rotation = float(0.5 * np.sum(b.inertia[mobile] * omega[mobile] ** 2))
-        e.gravitational = self._potential
-        e.strain_normal = self._pairs.stored[0] + self._wall_contacts.stored[0]
-        e.strain_shear = self._pairs.stored[1] + self._wall_contacts.stored[1]
+        self.energy.book_state(b, velocity, omega, self._potential,
+                               self._pairs.stored[0] + self._wall_contacts.stored[0],
+                               self._pairs.stored[1] + self._wall_contacts.stored[1])
         return velocity, omega
-

@@ -20,12 +20,14 @@ tens of radii; docs/paper-notes.md, stiffness) makes the rigid-grain model meani
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from contact_laws.base import series_stiffness
-from pydem_edu.errors import PreflightError
+from pydem_edu.errors import PreflightError, SimulationError
+from pydem_edu.state import BodyArrays
 
 
 @dataclass
@@ -131,3 +133,19 @@ def check(report: TimeStepReport, dt: float, max_overlap_ratio: float) -> None:
             f"(allowed: {max_overlap_ratio:.3g} radii, max_self_weight_overlap).  Raise kn (docs/paper-notes.md, "
             "stiffness: the printed Table 1 particle stiffness 1.5e3 N/m is unusable; the default is 1.5e8 N/m)"
         )
+
+
+def check_finite(bodies: BodyArrays, step: int, time: float) -> None:
+    """Raise SimulationError, naming the first body, if a position or velocity is not finite."""
+    b = bodies
+    total = float(np.sum(b.position)) + float(np.sum(b.velocity)) + float(np.sum(b.angular_velocity))
+    if math.isfinite(total):
+        return
+    bad = ~(np.all(np.isfinite(b.position), axis=1) & np.all(np.isfinite(b.velocity), axis=1)
+            & np.isfinite(b.angular_velocity))
+    body = int(np.flatnonzero(bad)[0])
+    raise SimulationError(
+        f"body {body} has a non-finite position or velocity (position={b.position[body]}, "
+        f"velocity={b.velocity[body]}); {int(bad.sum())} bodies affected",
+        step=step, time=time, body=body,
+    )

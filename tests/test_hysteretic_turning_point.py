@@ -26,7 +26,7 @@ def _resting_disc(resolve: bool, kernel: str):
     weight = float(sim.bodies.mass[0]) * 9.81
     sim.run(duration=0.5)
     contacts = sim._wall_contacts
-    loading_force = contacts.history.data["normal.force"][contacts.active]
+    loading_force = contacts.history.data["normal.force"][contacts.rows_in_force()]
     return sim, weight, float(loading_force[0]) / weight
 
 

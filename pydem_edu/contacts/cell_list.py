@@ -192,7 +192,7 @@ def pair_properties(first, second, disc_body, radius, kn, ks, tan_friction, inve
     Returns (body_first, body_second, radius_first, radius_sum, smaller_radius, K_n, K_s,
     tan(phi_m), effective mass): K = k_a k_b / (k_a + k_b) in series (eqs 1-2), phi_m the smaller
     friction angle (eq 3), m_eff = 1 / (1/m_a + 1/m_b) [kg]; the same arithmetic as the NumPy
-    expressions of ``Simulation._rebuild``.
+    expressions of ``DiscPairContacts.set_candidates`` (:mod:`pydem_edu.stages.contacts`).
     """
     n = first.shape[0]
     body_first = np.empty(n, dtype=np.int64)

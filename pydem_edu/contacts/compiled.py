@@ -1,6 +1,6 @@
 """The compiled twin of the contact stage: narrow phase, kinematics, laws, ledger and reduction in one loop.
 
-The NumPy engine (``Simulation._contact_forces`` with :mod:`pydem_edu.contacts.narrow_phase`)
+The NumPy engine (:meth:`~pydem_edu.stages.contacts.ContactStage.forces` with :mod:`pydem_edu.contacts.narrow_phase`)
 is the reference text: each step it makes some forty whole-array passes over the contacts, each
 with its own temporary array and its own call overhead.  This module does the same arithmetic
 in one loop over the contacts, compiled by Numba, with the laws' one-contact twins
@@ -10,7 +10,7 @@ moment to its bodies as it goes.  It is selected with ``Simulation(kernel="compi
 checks that both paths give the same trajectories and the same energy ledger.
 
 History layout: the engine stacks a contact set's history fields into one (n_fields, n_candidates)
-array in the order of ``_ContactSet.history.fields``: the normal law's fields (up to two),
+array in the order of ``ContactStage.history.fields``: the normal law's fields (up to two),
 the tangential law's field (if any), the engine's ``overlap``, then, with the energy ledger, the
 applied normal and shear forces and the stored normal and shear energies.
 """
@@ -296,7 +296,7 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
                    dt, increment_dt, max_overlap_fraction, force, moment):
     """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
 
-    Same arithmetic as ``Simulation._contact_forces`` (see there for the equations).  Returns
+    Same arithmetic as ``ContactStage.forces`` (see there for the equations).  Returns
     (new history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
     normal energy, stored shear energy, index of the worst overlap past max_overlap_fraction or -1).
     """
