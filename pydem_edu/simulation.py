@@ -94,7 +94,9 @@ class Simulation:
     dt_safety : fraction of the stability limit for the automatic dt, in (0, 1], default 0.1
         (about 30 steps per loading half of a contact, which keeps one impact's (V_f/V_i)^2
         within 3 % of CR for the hysteretic laws; see docs/concepts.md).
-    skin : Verlet skin [m], default 0.4 x the mean disc radius.
+    skin : Verlet skin [m], default 1.0 x the mean disc radius: with the compiled broad phase a
+        rebuild is cheap enough that a wider skin (fewer rebuilds, more candidates) pays; the
+        results do not depend on it (docs/performance.md, the knobs).
     track_energy : keep the energy ledger (``sim.energy``), default True (about 15 % slower).
     max_overlap_fraction : stop with SimulationError when an overlap exceeds this fraction of
         the smaller radius, in (0, 2], default 0.5 (above 1 only makes sense against one-sided
@@ -165,15 +167,14 @@ class Simulation:
         self._has_offsets = bool(np.any(self.discs.offset != 0.0))
         self._disc_fixed = self.bodies.fixed[self.discs.body]
         self.skin = (
-            0.4 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
+            1.0 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
         )
         compiled = self.kernel == "compiled"
         self._neighbours = NeighbourList(self.skin, search="cells" if compiled else "kdtree")
-        clock = lambda: (self.step_count, self.time)  # noqa: E731  (what an error names)
         self._pairs = DiscPairContacts(self.particle_model, self.track_energy, compiled, self.max_overlap_fraction,
-                                       clock)
+                                       self._clock)
         self._wall_contacts = DiscWallContacts(self.wall_model, self.track_energy, compiled,
-                                               self.max_overlap_fraction, clock)
+                                               self.max_overlap_fraction, self._clock)
 
         self.time = 0.0
         self.step_count = 0
@@ -197,6 +198,10 @@ class Simulation:
         self._bond_stage.set_rest_lengths(positions, self.discs)
         self._rebuild(positions)
         self._check_initial_overlaps(initial_overlap_tolerance)
+
+    def _clock(self) -> tuple[int, float]:
+        """(step, time [s]): what an error raised by a stage names (a method, so a Simulation pickles)."""
+        return self.step_count, self.time
 
     # ------------------------------------------------------------------ public API
     @property
