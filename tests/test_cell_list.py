@@ -74,3 +74,25 @@ def test_rebuild_rule_is_the_same_in_both_searches():
         moved = positions.copy()
         moved[17, 0] += step
         assert [n.needs_rebuild(moved[:, 0], moved[:, 1]) for n in lists] == [step > 0.1] * 2
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), n=st.integers(1, 300), skin=st.floats(0.01, 2.0))
+def test_compiled_wall_candidates_are_the_numpy_ones(seed, n, skin):
+    """The section 3 profile (one-sided slope, arc and flat, joined) and a box wall: discs above,
+    near the joints and some deep under the bed are candidates (or not) alike in both searches."""
+    from pydem_edu import Segment, slope_arc_flat
+
+    from .helpers import BED
+
+    walls = WallArrays.from_walls([*slope_arc_flat(45.0, 30.0, 12.0, 40.0, BED), Segment((-5.0, 40.0), (5.0, 35.0), BED)],
+                                  smallest_linked_arc=0.5)
+    rng = np.random.default_rng(seed)
+    positions = np.column_stack([rng.uniform(-45.0, 45.0, n), rng.uniform(-8.0, 45.0, n)])
+    radius = rng.uniform(0.2, 0.5, n)
+    fixed = rng.random(n) < 0.05
+    args = (positions, radius, np.arange(n), fixed, np.zeros(0, np.int64), walls)
+    reference = NeighbourList(skin, search="kdtree").build(*args)
+    fast = NeighbourList(skin, search="cells").build(*args)
+    np.testing.assert_array_equal(fast.wall_disc, reference.wall_disc)
+    np.testing.assert_array_equal(fast.wall, reference.wall)

@@ -29,6 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
+from pydem_edu.contacts.compiled import _at_joint, _local_distance
+
 
 @njit(cache=True)
 def _is_excluded(key, excluded):
@@ -217,3 +219,35 @@ def pair_properties(first, second, disc_body, radius, kn, ks, tan_friction, inve
         effective_mass[k] = 1.0 / (inverse_mass[disc_body[a]] + inverse_mass[disc_body[b]])
     return (body_first, body_second, radius_first, radius_sum, smaller_radius, kn_pair, ks_pair, tan_pair,
             effective_mass)
+
+
+@njit(cache=True)
+def wall_candidates(x, y, radius, fixed, skin, kind, p0, p1, angle0, span, caps, side, neighbour, neighbour_end,
+                    corner):
+    """(disc rows, wall rows) of the mobile discs whose capped distance to a wall is below R + ``skin`` [m].
+
+    Every (disc, wall) pair is tested, disc by disc and wall by wall (the NumPy broad phase's
+    order), with the compiled twin of the wall distance
+    (:func:`~pydem_edu.contacts.compiled.wall_distance`, every end capped): a disc deep under a
+    one-sided bed stays a candidate, as in the NumPy path.
+    """
+    n, n_walls = x.shape[0], kind.shape[0]
+    disc_rows = np.empty(n * n_walls, dtype=np.int64)
+    wall_rows = np.empty(n * n_walls, dtype=np.int64)
+    found = 0
+    for i in range(n):
+        if fixed[i]:
+            continue
+        for w in range(n_walls):
+            # the wall's own numbers as scalars (no arrays cross the call); the joint only past an open end
+            result = _local_distance(x[i], y[i], kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1], angle0[w], span[w],
+                                     caps[w, 0], caps[w, 1], side[w], True)
+            capped = result[3]
+            if result[4] >= 0:
+                capped = _at_joint(x[i], y[i], w, result, kind, p0, p1, angle0, span, caps, side, neighbour,
+                                   neighbour_end, corner)[3]
+            if capped - radius[i] < skin:
+                disc_rows[found] = i
+                wall_rows[found] = w
+                found += 1
+    return disc_rows[:found].copy(), wall_rows[:found].copy()

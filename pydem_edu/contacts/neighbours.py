@@ -101,6 +101,12 @@ class NeighbourList:
                          walls: WallArrays) -> tuple[np.ndarray, np.ndarray]:
         """(disc rows, wall rows) of the mobile discs closer than the skin to a wall (its ends capped)."""
         n = len(radius)
+        if len(walls) and n and self.search == "cells":
+            w = walls
+            return cell_list.wall_candidates(
+                np.ascontiguousarray(disc_positions[:, 0]), np.ascontiguousarray(disc_positions[:, 1]), radius,
+                disc_fixed, self.skin, w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour,
+                w.neighbour_end, w.corner)
         if len(walls) and n:
             wall_disc = np.repeat(np.arange(n), len(walls))
             wall = np.tile(np.arange(len(walls)), n)
