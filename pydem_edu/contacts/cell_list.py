@@ -239,11 +239,12 @@ def wall_candidates(x, y, radius, fixed, skin, kind, p0, p1, angle0, span, caps,
         if fixed[i]:
             continue
         for w in range(n_walls):
-            # the wall's own numbers as scalars (no arrays cross the call); the joint only past an open end
+            # the wall's own numbers as scalars (no arrays cross the call); past an open end the capped
+            # distance depends on the joined wall only for a disc sunk under the bed there (rare)
             result = _local_distance(x[i], y[i], kind[w], p0[w, 0], p0[w, 1], p1[w, 0], p1[w, 1], angle0[w], span[w],
                                      caps[w, 0], caps[w, 1], side[w], True)
             capped = result[3]
-            if result[4] >= 0:
+            if result[5]:
                 capped = _at_joint(x[i], y[i], w, result, kind, p0, p1, angle0, span, caps, side, neighbour,
                                    neighbour_end, corner)[3]
             if capped - radius[i] < skin:
