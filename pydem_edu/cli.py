@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import math
 import os
 import sys
 import time
@@ -94,8 +95,14 @@ def _bench(args: argparse.Namespace) -> int:
     for name, value in (("--steps", args.steps), ("--repeats", args.repeats)):
         if value < 1:
             raise ValueError(f"{name} {value} must be >= 1")
+    try:
+        skin = None if args.skin == "engine" else float(args.skin)
+    except ValueError:
+        skin = math.nan
+    if skin is not None and not skin > 0.0:
+        raise ValueError(f"--skin {args.skin!r} must be a length > 0 [m] or 'engine' (the engine's default)")
     run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
-        track_energy=args.track_energy, kernels=kernels)
+        track_energy=args.track_energy, kernels=kernels, skin=skin)
     return 0
 
 
@@ -365,6 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=3)
     bench.add_argument("--lammps", action="store_true", help="also run LAMMPS on the same problem (see --lammps-script)")
     bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")
+    bench.add_argument("--skin", default="0.45", help="Verlet skin [m] (default 0.45, LAMMPS's), or 'engine': "
+                       "the engine's default, what a user who sets nothing gets")
     bench.add_argument("--track-energy", action="store_true", help="keep the energy ledger during the run")
     bench.set_defaults(handler=_bench)
     return parser

@@ -229,6 +229,8 @@ def test_an_unknown_name_is_named_with_the_valid_ones(command, words, tmp_path, 
     (["bench", "--sizes", "2", "--kernel", "foo", "--steps", "10", "--repeats", "1"], ["--kernel", "'foo'", "numpy"]),
     (["bench", "--sizes", "2", "--steps", "0", "--repeats", "1"], ["--steps", "0"]),
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "0"], ["--repeats", "0"]),
+    (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--skin", "wide"], ["--skin", "'wide'", "engine"]),
+    (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--skin", "-1"], ["--skin", "'-1'", "> 0"]),
 ])
 def test_a_bad_value_is_named_before_anything_runs(command, words, tmp_path, capsys):
     sweep = tmp_path / "study.toml"

@@ -37,12 +37,17 @@ from pathlib import Path
 SINGLE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")}
 
 
-def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str = "auto") -> dict[str, float]:
+#: the benchmark's Verlet skin [m] (LAMMPS's, in the shared input); ``skin=None`` measures the engine's default
+BENCH_SKIN = 0.45
+
+
+def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str = "auto",
+                 skin: float | None = BENCH_SKIN) -> dict[str, float]:
     """Build and run the collapse in this process; loop seconds and peak RSS [MiB]."""
     from pydem_edu.scenarios.column_collapse import column_collapse
 
-    column_collapse(2, 2, track_energy=track_energy, kernel=kernel).run(steps=2)  # compile outside the timing
-    sim = column_collapse(side, side, track_energy=track_energy, kernel=kernel)
+    column_collapse(2, 2, track_energy=track_energy, kernel=kernel, skin=skin).run(steps=2)  # compile outside the timing
+    sim = column_collapse(side, side, track_energy=track_energy, kernel=kernel, skin=skin)
     start = time.perf_counter()
     sim.run(steps=steps)
     loop = time.perf_counter() - start
@@ -51,14 +56,14 @@ def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str 
         "N": len(sim.bodies), "steps": steps, "loop_s": loop,
         "particle_steps_per_s": len(sim.bodies) * steps / loop, "peak_rss_mib": peak_kib / 1024.0,
         "rebuilds": sim._neighbours.rebuilds, "contacts": len(sim.contacts),
-        "kinetic_energy_J": sim.kinetic_energy(), "kernel": sim.kernel,
+        "kinetic_energy_J": sim.kinetic_energy(), "kernel": sim.kernel, "skin_m": sim.skin,
     }
 
 
-def _child(side: int, steps: int, track_energy: bool, kernel: str) -> dict[str, float]:
+def _child(side: int, steps: int, track_energy: bool, kernel: str, skin: float | None) -> dict[str, float]:
     env = {**os.environ, **SINGLE_THREAD, "NUMBA_NUM_THREADS": "1"}
     code = ("import json, sys; from pydem_edu.benchmarks.throughput import measure_once; "
-            f"print(json.dumps(measure_once({side}, {steps}, {track_energy}, {kernel!r})))")
+            f"print(json.dumps(measure_once({side}, {steps}, {track_energy}, {kernel!r}, {skin!r})))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -91,13 +96,15 @@ def lammps_script_path(lammps_script: str | os.PathLike[str] | None = None) -> P
 
 def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
         lammps_script: str | os.PathLike[str] | None = None,
-        track_energy: bool = False, kernels: tuple[str, ...] = ("auto",)) -> list[dict[str, float]]:
+        track_energy: bool = False, kernels: tuple[str, ...] = ("auto",),
+        skin: float | None = BENCH_SKIN) -> list[dict[str, float]]:
     """Measure every size and kernel; print one line per measurement and a summary; return the summary rows.
 
     ``lammps_script``: the LAMMPS driver run when ``lammps`` is True (default
     :data:`DEFAULT_LAMMPS_SCRIPT`, the developers' checkout); a missing script is reported before
     anything is measured.  Repeats are interleaved (kernel 1, kernel 2, LAMMPS, then again), so
-    every side sees the same machine load.
+    every side sees the same machine load.  ``skin`` [m]: the Verlet skin (default the benchmark's
+    0.45 m, LAMMPS's; None: the engine's default, what a user who sets nothing gets).
     """
     script = lammps_script_path(lammps_script) if lammps else None
     rows = []
@@ -108,13 +115,14 @@ def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
         names: dict[str, str] = {}
         for k in range(repeats):
             for kernel in kernels:
-                result = _child(side, steps, track_energy, kernel)
+                result = _child(side, steps, track_energy, kernel, skin)
                 names[kernel] = result["kernel"]
                 ours[kernel].append(result["particle_steps_per_s"])
                 memory[kernel].append(result["peak_rss_mib"])
                 print(f"  pydem-edu ({result['kernel']}) N={result['N']} run {k + 1}: "
                       f"{result['particle_steps_per_s']:.4g} particle-steps/s, loop {result['loop_s']:.2f} s, "
-                      f"peak RSS {result['peak_rss_mib']:.0f} MiB, {result['rebuilds']} rebuilds, "
+                      f"peak RSS {result['peak_rss_mib']:.0f} MiB, skin {result['skin_m']:.3g} m, "
+                      f"{result['rebuilds']} rebuilds, "
                       f"{result['contacts']} contacts at the end", flush=True)
             if script is not None:
                 value = _lammps(script, side, steps)
