@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from pydem_edu.contacts.cell_list import moved_more_than
-from pydem_edu.contacts.compiled import contact_forces, disc_pairs, disc_walls
+from pydem_edu.contacts.compiled import contact_forces, contact_forces_parallel, disc_pairs, disc_walls
 
 #: why :func:`leapfrog_steps` returned (module docstring)
 DONE, REBUILD, OVERLAP_PAIRS, OVERLAP_WALLS, NOT_FINITE = 0, 1, 2, 3, 4
@@ -63,7 +63,7 @@ def leapfrog_steps(max_steps, dt, increment_dt,
                    gravity, disc_body, offset, direct, has_offsets, reference, half_skin, chi,
                    track_energy, max_overlap_fraction,
                    pairs, pair_history, pair_law, wall_set, wall_history, wall_law, wall_geometry,
-                   ledger, stored):
+                   ledger, stored, parallel):
     """Up to ``max_steps`` leapfrog steps of ``dt`` [s]; the body arrays are advanced in place.
 
     ``pairs`` = (first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
@@ -73,6 +73,7 @@ def leapfrog_steps(max_steps, dt, increment_dt,
     and tangential history fields); ``wall_geometry`` the WallArrays fields the narrow phase
     reads.  ``ledger`` = [dissipated normal, dissipated friction, dissipated damping] [J] and
     ``stored`` = [pairs normal, pairs shear, walls normal, walls shear] [J] are updated in place.
+    ``parallel``: the particle pairs' contact loop on Numba's threads (the same result bit for bit).
 
     Returns (steps done, status, pair history, wall history, the last evaluation's pair contacts
     (rows, U, n_x, n_y, F_n, F_s, point x, point y), its wall contacts (the same and the wall
@@ -110,11 +111,18 @@ def leapfrog_steps(max_steps, dt, increment_dt,
         force[:] = 0.0
         moment[:] = 0.0
         rows, overlap, n_x, n_y, signed = disc_pairs(x, y, p_first, p_second, p_radius_sum, track_energy)
-        (new, f_n, f_s, point_x, point_y, work_n, work_s, stored_n, stored_s, worst) = contact_forces(
-            False, rows, overlap, n_x, n_y, signed, p_first, p_second, p_body_first, p_body_second, p_radius_first,
-            p_radius_sum, p_smaller, p_kn, p_ks, p_tan, p_mass, x, y, arm_x, arm_y, velocity, omega,
-            pair_history, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1], pair_law[2],
-            pair_law[3], pair_law[4], pair_law[5], dt, increment_dt, max_overlap_fraction, force, moment)
+        if parallel:
+            (new, f_n, f_s, point_x, point_y, work_n, work_s, stored_n, stored_s, worst) = contact_forces_parallel(
+                False, rows, overlap, n_x, n_y, signed, p_first, p_second, p_body_first, p_body_second,
+                p_radius_first, p_radius_sum, p_smaller, p_kn, p_ks, p_tan, p_mass, x, y, arm_x, arm_y, velocity,
+                omega, pair_history, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1], pair_law[2],
+                pair_law[3], pair_law[4], pair_law[5], dt, increment_dt, max_overlap_fraction, force, moment)
+        else:
+            (new, f_n, f_s, point_x, point_y, work_n, work_s, stored_n, stored_s, worst) = contact_forces(
+                False, rows, overlap, n_x, n_y, signed, p_first, p_second, p_body_first, p_body_second,
+                p_radius_first, p_radius_sum, p_smaller, p_kn, p_ks, p_tan, p_mass, x, y, arm_x, arm_y, velocity,
+                omega, pair_history, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1], pair_law[2],
+                pair_law[3], pair_law[4], pair_law[5], dt, increment_dt, max_overlap_fraction, force, moment)
         pair_last = (rows, overlap, n_x, n_y, f_n, f_s, point_x, point_y)
         if worst >= 0:
             status = OVERLAP_PAIRS

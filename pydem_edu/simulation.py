@@ -112,6 +112,11 @@ class Simulation:
         times faster), or ``"auto"`` (default: compiled when every law of both models has a
         twin of its own class, :func:`contact_laws.base.own_scalar_twin`, else NumPy).  The chosen
         one is ``sim.kernel``.
+    threads : threads for the compiled contact loop of the particle pairs, default 1.  The
+        contacts are computed in parallel and summed onto the bodies in contact order, so the
+        result is the same bit for bit for any number; it pays on a large system and a machine
+        with idle cores, not in a sweep that already runs one process per core.  At most
+        Numba's thread count (``NUMBA_NUM_THREADS``, the number of cores by default).
     """
 
     def __init__(
@@ -132,6 +137,7 @@ class Simulation:
         max_self_weight_overlap: float = 0.05,
         recorders: Sequence[Recorder] = (),
         kernel: str = "auto",
+        threads: int = 1,
     ) -> None:
         bodies = list(bodies)
         if not bodies:
@@ -160,6 +166,7 @@ class Simulation:
         dt_safety = require_in_range("dt_safety", dt_safety, 0.0, 1.0, low_inclusive=False)
         self.recorders = list(recorders)
         self.kernel = self._choose_kernel(kernel)
+        self.threads = self._check_threads(threads)
 
         self.bodies, self.discs, bonds, bond_laws = assemble(bodies)
         self._bond_stage = BondStage(bonds, [law or self.particle_model.bond for law in bond_laws], self.track_energy)
@@ -329,6 +336,10 @@ class Simulation:
         stored = np.array([*pairs.stored, *walls.stored], dtype=float)
         chi = self.damping.chi if isinstance(self.damping, CundallLocalDamping) else 0.0
         direct = self._one_disc_per_body and not self._has_offsets
+        if self.threads > 1:
+            import numba
+
+            numba.set_num_threads(self.threads)
         (done, status, pair_history, wall_history, pair_last, wall_last, potential, velocity_before,
          omega_before) = compiled_steps.leapfrog_steps(
             max_steps, self.dt, self._increment_dt,
@@ -339,7 +350,7 @@ class Simulation:
             (*walls.compiled_arrays(), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
             walls.law_parameters(self._law_codes["wall_model"]),
             (w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner),
-            ledger, stored)
+            ledger, stored, self.threads > 1)
         for status_set, stage, last in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last),
                                         (compiled_steps.OVERLAP_WALLS, walls, wall_last)):
             if status == status_set:
@@ -583,6 +594,16 @@ class Simulation:
                 )
 
     # ------------------------------------------------------------------ forces
+    def _check_threads(self, threads: int) -> int:
+        import numba
+
+        available = numba.config.NUMBA_NUM_THREADS
+        if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= available:
+            raise ValueError(f"threads = {threads!r} must be an integer from 1 to {available} (NUMBA_NUM_THREADS)")
+        if threads > 1 and self.kernel != "compiled":
+            raise ValueError(f"threads = {threads} needs the compiled kernel (kernel = {self.kernel!r} was chosen)")
+        return threads
+
     def _choose_kernel(self, kernel: str) -> str:
         if kernel not in ("auto", "numpy", "compiled"):
             raise ValueError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
@@ -614,7 +635,8 @@ class Simulation:
             force = np.zeros((n, 2))
             moment = np.zeros(n)
             self._pairs.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment,
-                                            self._law_codes["particle_model"], self.energy, force, moment)
+                                            self._law_codes["particle_model"], self.energy, force, moment,
+                                            parallel=self.threads > 1)
             self._wall_contacts.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment,
                                                     self._law_codes["wall_model"], self.energy, force, moment)
             if len(self.bonds):

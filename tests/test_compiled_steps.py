@@ -126,3 +126,34 @@ def test_a_non_finite_velocity_stops_the_compiled_loop_naming_the_body():
     with pytest.raises(SimulationError, match="body 5 has a non-finite position or velocity"):
         sim.run(steps=10)
     assert sim.step_count == 4
+
+
+@pytest.mark.parametrize("loop", ["compiled loop", "python steps"])
+def test_two_threads_take_the_same_steps_as_one(loop):
+    """The parallel contact loop sums onto the bodies in contact order: the thread count changes nothing."""
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one thread only on this machine")
+    sims = [column_collapse(14, 14, track_energy=True, kernel="compiled", threads=t) for t in (1, 2)]
+    if loop == "python steps":
+        sims = [_python_steps(sim) for sim in sims]
+    for sim in sims:
+        sim.run(steps=1500)
+    np.testing.assert_array_equal(sims[0].bodies.position, sims[1].bodies.position)
+    np.testing.assert_array_equal(sims[0].bodies.angular_velocity, sims[1].bodies.angular_velocity)
+    assert [getattr(sims[0].energy, k) for k in LEDGER] == [getattr(sims[1].energy, k) for k in LEDGER]
+    assert len(sims[0].contacts) > 100
+
+
+@pytest.mark.parametrize("threads, message", [(0, "threads = 0 must be an integer from 1"),
+                                              (2.0, "threads = 2.0 must be an integer"),
+                                              (10**6, "threads = 1000000 must be an integer from 1 to")])
+def test_a_bad_thread_count_is_refused(threads, message):
+    with pytest.raises(ValueError, match=message):
+        column_collapse(3, 3, threads=threads)
+
+
+def test_threads_need_the_compiled_kernel():
+    with pytest.raises(ValueError, match="threads = 2 needs the compiled kernel"):
+        column_collapse(3, 3, kernel="numpy", threads=2)

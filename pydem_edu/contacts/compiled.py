@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from contact_laws.base import own_scalar_twin
 from contact_laws.coulomb import coulomb_contact
@@ -286,19 +286,23 @@ def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0
     return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], touched[:count], signed_overlap
 
 
-@njit(cache=True)
-def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
-                   first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
-                   kn, ks, tan_friction, effective_mass,
-                   x, y, arm_x, arm_y, velocity, omega,
-                   history, normal_fields, tangential_fields, track_energy,
-                   normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
-                   dt, increment_dt, max_overlap_fraction, force, moment):
+def _contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
+                    first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
+                    kn, ks, tan_friction, effective_mass,
+                    x, y, arm_x, arm_y, velocity, omega,
+                    history, normal_fields, tangential_fields, track_energy,
+                    normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
+                    dt, increment_dt, max_overlap_fraction, force, moment):
     """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
 
     Same arithmetic as ``ContactStage.forces`` (see there for the equations).  Returns
     (new history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
     normal energy, stored shear energy, index of the worst overlap past max_overlap_fraction or -1).
+
+    Two passes: (1) each contact on its own (the laws, its history row, its force and moments),
+    a ``prange`` loop that :data:`contact_forces_parallel` spreads over threads (contacts write
+    distinct rows: no race); (2) the sums onto the bodies and the ledger, in contact order, so the
+    result is the same bit for bit whatever the number of threads.
     """
     n_contacts = rows.shape[0]
     n_fields, n_candidates = history.shape
@@ -309,12 +313,16 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
     shear_force = np.empty(n_contacts)
     point_x = np.empty(n_contacts)
     point_y = np.empty(n_contacts)
-    work_shear = 0.0
-    stored_normal_sum = 0.0
-    stored_shear_sum = 0.0
-    worst = -1
-    worst_ratio = max_overlap_fraction
-    for k in range(n_contacts):
+    force_x = np.empty(n_contacts)
+    force_y = np.empty(n_contacts)
+    moment_a = np.empty(n_contacts)
+    moment_b = np.empty(n_contacts)
+    ratio = np.empty(n_contacts)
+    n_ledger = n_contacts if track_energy else 0
+    shear_work = np.empty(n_ledger)
+    stored_normal = np.empty(n_ledger)
+    stored_shear = np.empty(n_ledger)
+    for k in prange(n_contacts):
         row = rows[k]
         u = overlap[k]
         n_x = normal_x[k]
@@ -330,7 +338,6 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             a_y += arm_y[disc_a]
         v_x = velocity[a, 0] - omega[a] * a_y
         v_y = velocity[a, 1] + omega[a] * a_x
-        b = -1
         b_x = 0.0
         b_y = 0.0
         if not is_wall:
@@ -357,10 +364,7 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
         f_slip = kn[row] * max(u, 0.0) if slip_from_elastic else f_n
         f_s, h_tangential, stored_s = _tangential(tangential_code, tangential_p0, shear_increment, ks[row],
                                                   tan_friction[row], f_slip, h_tangential)
-        ratio = u / smaller_radius[row]
-        if ratio > worst_ratio:
-            worst_ratio = ratio
-            worst = k
+        ratio[k] = u / smaller_radius[row]
         if normal_fields:
             new_history[0, row] = h_normal
         if normal_fields > 1:
@@ -369,27 +373,47 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             new_history[normal_fields, row] = h_tangential
         new_history[i_overlap, row] = u
         if track_energy:
-            work_shear -= 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
+            shear_work[k] = 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
             new_history[i_overlap + 1, row] = f_n
             new_history[i_overlap + 2, row] = f_s
             new_history[i_overlap + 3, row] = stored_n
             new_history[i_overlap + 4, row] = stored_s
-            stored_normal_sum += stored_n
-            stored_shear_sum += stored_s
+            stored_normal[k] = stored_n
+            stored_shear[k] = stored_s
         normal_force[k] = f_n
         shear_force[k] = f_s
         point_x[k] = x[disc_a] - n_x * reach_a
         point_y[k] = y[disc_a] - n_y * reach_a
-        # reduce onto the bodies (Newton's third law for the second body)
         f_x = f_n * n_x - f_s * n_y
         f_y = f_n * n_y + f_s * n_x
-        force[a, 0] += f_x
-        force[a, 1] += f_y
-        moment[a] += a_x * f_y - a_y * f_x
-        if b >= 0:
-            force[b, 0] -= f_x
-            force[b, 1] -= f_y
-            moment[b] += b_y * f_x - b_x * f_y
+        force_x[k] = f_x
+        force_y[k] = f_y
+        moment_a[k] = a_x * f_y - a_y * f_x
+        moment_b[k] = b_y * f_x - b_x * f_y
+    # reduce onto the bodies in contact order (Newton's third law for the second body), and the ledger
+    work_shear = 0.0
+    stored_normal_sum = 0.0
+    stored_shear_sum = 0.0
+    worst = -1
+    worst_ratio = max_overlap_fraction
+    for k in range(n_contacts):
+        if ratio[k] > worst_ratio:
+            worst_ratio = ratio[k]
+            worst = k
+        row = rows[k]
+        a = body_first[row]
+        force[a, 0] += force_x[k]
+        force[a, 1] += force_y[k]
+        moment[a] += moment_a[k]
+        if not is_wall:
+            b = body_second[row]
+            force[b, 0] -= force_x[k]
+            force[b, 1] -= force_y[k]
+            moment[b] += moment_b[k]
+        if track_energy:
+            work_shear -= shear_work[k]
+            stored_normal_sum += stored_normal[k]
+            stored_shear_sum += stored_shear[k]
     work_normal = 0.0
     if track_energy:
         # normal work over every candidate that was or is in contact (opened contacts included)
@@ -402,3 +426,8 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             new_history[i_overlap, i] = signed_overlap[i]
     return (new_history, normal_force, shear_force, point_x, point_y, work_normal, work_shear,
             stored_normal_sum, stored_shear_sum, worst)
+
+
+#: the contact loop on one thread, and the same text with pass (1) spread over Numba's threads
+contact_forces = njit(cache=True)(_contact_forces)
+contact_forces_parallel = njit(cache=True, parallel=True)(_contact_forces)

@@ -212,13 +212,16 @@ class ContactStage:
     def add_compiled_forces(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray | None,
                             arm_y: np.ndarray | None, bodies: BodyArrays, walls: WallArrays, dt: float,
                             increment_dt: float, law_codes: tuple, ledger: EnergyLedger, force: np.ndarray,
-                            moment: np.ndarray) -> None:
-        """:meth:`forces` through the compiled loop; adds to ``force`` and ``moment`` in place."""
+                            moment: np.ndarray, parallel: bool = False) -> None:
+        """:meth:`forces` through the compiled loop; adds to ``force`` and ``moment`` in place.
+
+        ``parallel``: the loop's per-contact pass on Numba's threads (the same result bit for bit).
+        """
         rows, overlap, n_x, n_y, wall, signed = self._compiled_geometry(x, y, walls, self.track_energy)
         model = self.model
         normal_code, (p0, p1), tangential_code, q0 = law_codes
         (new, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
-         worst) = _compiled.contact_forces(
+         worst) = (_compiled.contact_forces_parallel if parallel else _compiled.contact_forces)(
             self.is_wall, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y,
             _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
             bodies.velocity, bodies.angular_velocity,
