@@ -92,7 +92,7 @@ def _bench(args: argparse.Namespace) -> int:
     for kernel in kernels:
         if kernel not in KERNELS:
             raise UnknownNameError(f"--kernel {kernel!r} is not a contact kernel; allowed: {', '.join(KERNELS)}")
-    for name, value in (("--steps", args.steps), ("--repeats", args.repeats)):
+    for name, value in (("--steps", args.steps), ("--repeats", args.repeats), ("--threads", args.threads)):
         if value < 1:
             raise ValueError(f"{name} {value} must be >= 1")
     try:
@@ -102,7 +102,7 @@ def _bench(args: argparse.Namespace) -> int:
     if skin is not None and not skin > 0.0:
         raise ValueError(f"--skin {args.skin!r} must be a length > 0 [m] or 'engine' (the engine's default)")
     run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
-        track_energy=args.track_energy, kernels=kernels, skin=skin)
+        track_energy=args.track_energy, kernels=kernels, skin=skin, threads=args.threads)
     return 0
 
 
@@ -372,6 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=3)
     bench.add_argument("--lammps", action="store_true", help="also run LAMMPS on the same problem (see --lammps-script)")
     bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")
+    bench.add_argument("--threads", type=int, default=1, help="Numba threads of our runs (the compiled contact "
+                       "loop); LAMMPS then on as many MPI ranks")
     bench.add_argument("--skin", default="0.45", help="Verlet skin [m] (default 0.45, LAMMPS's), or 'engine': "
                        "the engine's default, what a user who sets nothing gets")
     bench.add_argument("--track-energy", action="store_true", help="keep the energy ledger during the run")

@@ -42,12 +42,15 @@ BENCH_SKIN = 0.45
 
 
 def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str = "auto",
-                 skin: float | None = BENCH_SKIN) -> dict[str, float]:
+                 skin: float | None = BENCH_SKIN, threads: int = 1) -> dict[str, float]:
     """Build and run the collapse in this process; loop seconds and peak RSS [MiB]."""
     from pydem_edu.scenarios.column_collapse import column_collapse
 
-    column_collapse(2, 2, track_energy=track_energy, kernel=kernel, skin=skin).run(steps=2)  # compile outside the timing
-    sim = column_collapse(side, side, track_energy=track_energy, kernel=kernel, skin=skin)
+    options = {"track_energy": track_energy, "kernel": kernel, "skin": skin}
+    if threads > 1:
+        options["threads"] = threads
+    column_collapse(2, 2, **options).run(steps=2)  # compile outside the timing
+    sim = column_collapse(side, side, **options)
     start = time.perf_counter()
     sim.run(steps=steps)
     loop = time.perf_counter() - start
@@ -56,26 +59,48 @@ def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str 
         "N": len(sim.bodies), "steps": steps, "loop_s": loop,
         "particle_steps_per_s": len(sim.bodies) * steps / loop, "peak_rss_mib": peak_kib / 1024.0,
         "rebuilds": sim._neighbours.rebuilds, "contacts": len(sim.contacts),
-        "kinetic_energy_J": sim.kinetic_energy(), "kernel": sim.kernel, "skin_m": sim.skin,
+        "kinetic_energy_J": sim.kinetic_energy(), "kernel": sim.kernel, "skin_m": sim.skin, "threads": threads,
     }
 
 
-def _child(side: int, steps: int, track_energy: bool, kernel: str, skin: float | None) -> dict[str, float]:
-    env = {**os.environ, **SINGLE_THREAD, "NUMBA_NUM_THREADS": "1"}
+def _child(side: int, steps: int, track_energy: bool, kernel: str, skin: float | None,
+           threads: int = 1) -> dict[str, float]:
+    env = {**os.environ, **SINGLE_THREAD, "NUMBA_NUM_THREADS": str(threads)}
     code = ("import json, sys; from pydem_edu.benchmarks.throughput import measure_once; "
-            f"print(json.dumps(measure_once({side}, {steps}, {track_energy}, {kernel!r}, {skin!r})))")
+            f"print(json.dumps(measure_once({side}, {steps}, {track_energy}, {kernel!r}, {skin!r}, {threads})))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _lammps(script: Path, side: int, steps: int) -> float | None:
+def _lammps(script: Path, side: int, steps: int, ranks: int = 1) -> float | None:
     env = {**os.environ, **SINGLE_THREAD}
+    if ranks > 1:
+        return _lammps_ranks(script.parent / "lammps_collapse2d.in", side, steps, ranks, env)
     out = subprocess.run(["bash", str(script), str(side), str(steps)], env=env, capture_output=True, text=True)
     for line in out.stdout.splitlines():
         if "particle_steps_per_s=" in line:
             return float(line.split("particle_steps_per_s=")[1].split()[0])
     sys.stderr.write(f"LAMMPS run failed:\n{out.stdout}\n{out.stderr}\n")
     return None
+
+
+def _lammps_ranks(input_file: Path, side: int, steps: int, ranks: int, env: dict[str, str]) -> float | None:
+    """LAMMPS on ``ranks`` MPI processes (``mpirun -np``), the driver script's input beside it."""
+    import re
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        log = Path(folder) / "log.lammps"
+        command = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), "lmp", "-in", str(input_file),
+                   "-var", "nx", str(side), "-var", "ny", str(side), "-var", "nsteps", str(steps), "-log", str(log),
+                   "-screen", "none"]
+        out = subprocess.run(command, env=env, capture_output=True, text=True)
+        text = log.read_text() if log.exists() else ""
+    match = re.search(rf"^Loop time of (\S+) on \d+ procs for {steps} steps with (\d+) atoms", text, re.MULTILINE)
+    if match is None:
+        sys.stderr.write(f"LAMMPS on {ranks} ranks failed:\n{out.stdout}\n{out.stderr}\n")
+        return None
+    return int(match.group(2)) * steps / float(match.group(1))
 
 
 #: Where the developers' checkout keeps the LAMMPS driver: the shared bench folder beside the
@@ -97,14 +122,16 @@ def lammps_script_path(lammps_script: str | os.PathLike[str] | None = None) -> P
 def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
         lammps_script: str | os.PathLike[str] | None = None,
         track_energy: bool = False, kernels: tuple[str, ...] = ("auto",),
-        skin: float | None = BENCH_SKIN) -> list[dict[str, float]]:
+        skin: float | None = BENCH_SKIN, threads: int = 1) -> list[dict[str, float]]:
     """Measure every size and kernel; print one line per measurement and a summary; return the summary rows.
 
     ``lammps_script``: the LAMMPS driver run when ``lammps`` is True (default
     :data:`DEFAULT_LAMMPS_SCRIPT`, the developers' checkout); a missing script is reported before
     anything is measured.  Repeats are interleaved (kernel 1, kernel 2, LAMMPS, then again), so
     every side sees the same machine load.  ``skin`` [m]: the Verlet skin (default the benchmark's
-    0.45 m, LAMMPS's; None: the engine's default, what a user who sets nothing gets).
+    0.45 m, LAMMPS's; None: the engine's default, what a user who sets nothing gets).  ``threads``:
+    Numba threads of our runs (the compiled contact loop); LAMMPS then runs on as many MPI ranks
+    (``mpirun -np``, when ``threads`` > 1: the driver's third argument).
     """
     script = lammps_script_path(lammps_script) if lammps else None
     rows = []
@@ -115,7 +142,7 @@ def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
         names: dict[str, str] = {}
         for k in range(repeats):
             for kernel in kernels:
-                result = _child(side, steps, track_energy, kernel, skin)
+                result = _child(side, steps, track_energy, kernel, skin, threads)
                 names[kernel] = result["kernel"]
                 ours[kernel].append(result["particle_steps_per_s"])
                 memory[kernel].append(result["peak_rss_mib"])
@@ -125,7 +152,7 @@ def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
                       f"{result['rebuilds']} rebuilds, "
                       f"{result['contacts']} contacts at the end", flush=True)
             if script is not None:
-                value = _lammps(script, side, steps)
+                value = _lammps(script, side, steps, threads)
                 if value is not None:
                     theirs.append(value)
                     print(f"  LAMMPS    N={side * side} run {k + 1}: {value:.4g} particle-steps/s", flush=True)
