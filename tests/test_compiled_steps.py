@@ -157,3 +157,18 @@ def test_a_bad_thread_count_is_refused(threads, message):
 def test_threads_need_the_compiled_kernel():
     with pytest.raises(ValueError, match="threads = 2 needs the compiled kernel"):
         column_collapse(3, 3, kernel="numpy", threads=2)
+
+
+def _small_run(steps: int) -> list[float]:
+    sim = column_collapse(5, 5, kernel="compiled")
+    sim.run(steps=steps)
+    return sim.bodies.position[:, 1].tolist()
+
+
+def test_a_process_forked_after_a_parallel_run_still_runs():
+    """Sweeps fork their workers after the parent ran a simulation: the threading layer must survive it."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    column_collapse(5, 5, kernel="compiled", threads=2).run(steps=50)
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        assert pool.submit(_small_run, 200).result() == _small_run(200)

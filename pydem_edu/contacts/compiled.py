@@ -18,7 +18,9 @@ applied normal and shear forces and the stored normal and shear energies.
 from __future__ import annotations
 
 import math
+import os
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -29,6 +31,12 @@ from contact_laws.hysteretic_cr import hysteretic_cr_contact
 from contact_laws.linear_dashpot import linear_dashpot_contact
 from contact_laws.linear_elastic import linear_elastic_contact
 from contact_laws.walton_braun import walton_braun_contact
+
+# Numba's own work queue for the parallel loop (unless the user chose a layer): the OpenMP layer
+# kills a process forked after the parent loaded a parallel function, and the sweeps and Table 2
+# fork their worker processes after the parent has packed or run a simulation
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "workqueue"
 
 # the laws the compiled loop knows, by code (a branch per law inside the loop; Numba compiles
 # each twin once and inlines it)
