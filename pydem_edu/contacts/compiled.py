@@ -294,23 +294,141 @@ def disc_walls(x, y, row_disc, row_wall, run_start, radius, kind, p0, p1, angle0
     return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], touched[:count], signed_overlap
 
 
-def _contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
+@njit(cache=True)
+def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
+                   first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
+                   kn, ks, tan_friction, effective_mass,
+                   x, y, arm_x, arm_y, velocity, omega,
+                   history, normal_fields, tangential_fields, track_energy,
+                   normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
+                   dt, increment_dt, max_overlap_fraction, force, moment):
+    """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
+
+    Same arithmetic as ``ContactStage.forces`` (see there for the equations).  Returns
+    (new history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
+    normal energy, stored shear energy, index of the worst overlap past max_overlap_fraction or -1).
+    """
+    n_contacts = rows.shape[0]
+    n_fields, n_candidates = history.shape
+    new_history = np.zeros((n_fields, n_candidates))
+    i_overlap = normal_fields + tangential_fields
+    has_arms = arm_x.shape[0] > 0
+    normal_force = np.empty(n_contacts)
+    shear_force = np.empty(n_contacts)
+    point_x = np.empty(n_contacts)
+    point_y = np.empty(n_contacts)
+    work_shear = 0.0
+    stored_normal_sum = 0.0
+    stored_shear_sum = 0.0
+    worst = -1
+    worst_ratio = max_overlap_fraction
+    for k in range(n_contacts):
+        row = rows[k]
+        u = overlap[k]
+        n_x = normal_x[k]
+        n_y = normal_y[k]
+        disc_a = first[row]
+        a = body_first[row]
+        reach_a = radius_first[row] - 0.5 * u
+        # arms (centre of mass -> contact point) and relative velocity at the contact point
+        a_x = -n_x * reach_a
+        a_y = -n_y * reach_a
+        if has_arms:
+            a_x += arm_x[disc_a]
+            a_y += arm_y[disc_a]
+        v_x = velocity[a, 0] - omega[a] * a_y
+        v_y = velocity[a, 1] + omega[a] * a_x
+        b = -1
+        b_x = 0.0
+        b_y = 0.0
+        if not is_wall:
+            b = body_second[row]
+            reach_b = radius_sum[row] - radius_first[row] - 0.5 * u
+            b_x = n_x * reach_b
+            b_y = n_y * reach_b
+            if has_arms:
+                b_x += arm_x[second[row]]
+                b_y += arm_y[second[row]]
+            v_x -= velocity[b, 0] - omega[b] * b_y
+            v_y -= velocity[b, 1] + omega[b] * b_x
+        # the batch of eqs 4-9 for this contact
+        overlap_increment = u - max(history[i_overlap, row], 0.0)
+        normal_rate = -(v_x * n_x + v_y * n_y)
+        shear_increment = (n_x * v_y - n_y * v_x) * increment_dt
+        h_normal = history[0, row] if normal_fields else 0.0
+        h_normal_2 = history[1, row] if normal_fields > 1 else 0.0
+        h_tangential = history[normal_fields, row] if tangential_fields else 0.0
+        f_n, h_normal, h_normal_2, stored_n = _normal(normal_code, normal_p0, normal_p1, u, overlap_increment,
+                                                      normal_rate, kn[row], effective_mass[row], dt, h_normal,
+                                                      h_normal_2)
+        # the slip test's normal force (ContactModel.slip_limit_force): applied, or the elastic K_n U_n
+        f_slip = kn[row] * max(u, 0.0) if slip_from_elastic else f_n
+        f_s, h_tangential, stored_s = _tangential(tangential_code, tangential_p0, shear_increment, ks[row],
+                                                  tan_friction[row], f_slip, h_tangential)
+        ratio = u / smaller_radius[row]
+        if ratio > worst_ratio:
+            worst_ratio = ratio
+            worst = k
+        if normal_fields:
+            new_history[0, row] = h_normal
+        if normal_fields > 1:
+            new_history[1, row] = h_normal_2
+        if tangential_fields:
+            new_history[normal_fields, row] = h_tangential
+        new_history[i_overlap, row] = u
+        if track_energy:
+            work_shear -= 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
+            new_history[i_overlap + 1, row] = f_n
+            new_history[i_overlap + 2, row] = f_s
+            new_history[i_overlap + 3, row] = stored_n
+            new_history[i_overlap + 4, row] = stored_s
+            stored_normal_sum += stored_n
+            stored_shear_sum += stored_s
+        normal_force[k] = f_n
+        shear_force[k] = f_s
+        point_x[k] = x[disc_a] - n_x * reach_a
+        point_y[k] = y[disc_a] - n_y * reach_a
+        # reduce onto the bodies (Newton's third law for the second body)
+        f_x = f_n * n_x - f_s * n_y
+        f_y = f_n * n_y + f_s * n_x
+        force[a, 0] += f_x
+        force[a, 1] += f_y
+        moment[a] += a_x * f_y - a_y * f_x
+        if b >= 0:
+            force[b, 0] -= f_x
+            force[b, 1] -= f_y
+            moment[b] += b_y * f_x - b_x * f_y
+    work_normal = 0.0
+    if track_energy:
+        # normal work over every candidate that was or is in contact (opened contacts included)
+        for i in range(n_candidates):
+            old = history[i_overlap + 1, i]
+            new = new_history[i_overlap + 1, i]
+            if old != 0.0 or new != 0.0:
+                work_normal += 0.5 * (old + new) * (signed_overlap[i] - history[i_overlap, i])
+        for i in range(n_candidates):
+            new_history[i_overlap, i] = signed_overlap[i]
+    return (new_history, normal_force, shear_force, point_x, point_y, work_normal, work_shear,
+            stored_normal_sum, stored_shear_sum, worst)
+
+
+@njit(cache=True, parallel=True)
+def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
                     first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
                     kn, ks, tan_friction, effective_mass,
                     x, y, arm_x, arm_y, velocity, omega,
                     history, normal_fields, tangential_fields, track_energy,
                     normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
                     dt, increment_dt, max_overlap_fraction, force, moment):
-    """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
+    """:func:`contact_forces` on Numba's threads (``Simulation(threads=N)``), the same result bit for bit.
 
-    Same arithmetic as ``ContactStage.forces`` (see there for the equations).  Returns
-    (new history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
-    normal energy, stored shear energy, index of the worst overlap past max_overlap_fraction or -1).
-
-    Two passes: (1) each contact on its own (the laws, its history row, its force and moments),
-    a ``prange`` loop that :data:`contact_forces_parallel` spreads over threads (contacts write
-    distinct rows: no race); (2) the sums onto the bodies and the ledger, in contact order, so the
-    result is the same bit for bit whatever the number of threads.
+    The same per-contact arithmetic in two passes: (1) each contact on its own (the laws, its
+    history row, its force and moments), a ``prange`` loop (contacts write distinct history rows:
+    no race); (2) the sums onto the bodies and the ledger in contact order, the order of
+    :func:`contact_forces`'s one pass, so the thread count changes nothing
+    (``tests/test_compiled_steps.py``).  Kept as a twin rather than one text: on one thread the
+    two-pass form costs 18 % more than the one pass (measured, N = 3600), and Numba cannot inline
+    a shared per-contact function into a ``prange`` body.
     """
     n_contacts = rows.shape[0]
     n_fields, n_candidates = history.shape
@@ -434,8 +552,3 @@ def _contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             new_history[i_overlap, i] = signed_overlap[i]
     return (new_history, normal_force, shear_force, point_x, point_y, work_normal, work_shear,
             stored_normal_sum, stored_shear_sum, worst)
-
-
-#: the contact loop on one thread, and the same text with pass (1) spread over Numba's threads
-contact_forces = njit(cache=True)(_contact_forces)
-contact_forces_parallel = njit(cache=True, parallel=True)(_contact_forces)
