@@ -202,7 +202,7 @@ class Simulation:
             np.all(self.discs.body == np.arange(len(self.bodies))))
         self._gravity_on_mobile = self.gravity[None, :] * (~self.bodies.fixed)[:, None]
         positions = self._disc_positions()
-        self._bond_stage.set_rest_lengths(positions, self.discs)
+        self._bond_stage.set_rest_lengths(positions, self.discs, self.bodies)
         self._rebuild(positions)
         self._check_initial_overlaps(initial_overlap_tolerance)
 

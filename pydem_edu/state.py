@@ -65,7 +65,9 @@ class BondArrays:
 
     disc_a, disc_b (n,) disc rows; rest_overlap (n,) overlap at bonding [m]; kn, ks (n,) [N/m]
     in series; radius (n,) bond half-width r_b (the smaller disc) [m]; law (n,) index into the
-    simulation's list of bond laws; shear_force, moment (n,) the bond's history."""
+    simulation's list of bond laws; shear_force, moment (n,) the bond's history; line_angle,
+    angle_a, angle_b (n,) [rad] the angle of the line of centres (unwrapped) and of the two
+    bodies at the last evaluation (the bond's displacements are measured from them)."""
 
     disc_a: np.ndarray
     disc_b: np.ndarray
@@ -76,6 +78,9 @@ class BondArrays:
     law: np.ndarray
     shear_force: np.ndarray
     moment: np.ndarray
+    line_angle: np.ndarray
+    angle_a: np.ndarray
+    angle_b: np.ndarray
 
     def __len__(self) -> int:
         return int(self.disc_a.shape[0])
@@ -170,5 +175,8 @@ def assemble(bodies: list[Body]) -> tuple[BodyArrays, DiscArrays, BondArrays, li
         law=np.array([r[2] for r in bond_rows], dtype=np.int64),
         shear_force=np.zeros(len(a)),
         moment=np.zeros(len(a)),
+        line_angle=np.zeros(len(a)),  # these three are set by the simulation from the initial geometry
+        angle_a=np.zeros(len(a)),
+        angle_b=np.zeros(len(a)),
     )
     return body_arrays, disc_arrays, bonds, bond_laws

@@ -100,8 +100,9 @@ class AvalancheScenario:
     ``type_c_body``: how a C particle (0.3 m + 0.225 m discs, "jointed together by rigid contact
     laws") is built: "clump" (default: a rigid body, exactly rigid) or "cluster" (two bodies and an
     unbreakable elastic bond).  The bonded version stores the bond's vibration energy without
-    any damping (CR = 1), and the explicit integrator slowly pumps it (docs/concepts.md, known
-    limitations); the rigid clump has no internal vibration to pump.
+    any damping (CR = 1); its springs are conservative (pydem_edu/stages/bonds.py), so the energy
+    stays bounded, but the bond's stiff vibration is a degree of freedom the rigid clump does not
+    have, and runs with bonds take the Python step (the compiled loop has no bond stage).
     """
 
     name: str = "model3"

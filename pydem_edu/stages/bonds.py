@@ -1,11 +1,31 @@
-"""The bond stage: the bonds that join the discs of clusters (:class:`~contact_laws.bond.Bond`).
+r"""The bond stage: the bonds that join the discs of clusters (:class:`~contact_laws.bond.Bond`).
 
 A bond acts between two discs of one cluster like a contact that also resists tension and
-bending: its batch holds the stretch U_n - U_rest (the rest overlap is the overlap at assembly),
-the shear increment v.t dt and the rotation increment (omega_a - omega_b) dt.  The bond law
-returns the normal and shear forces, the bending moment and whether the bond holds; broken
-bonds are removed and their discs become ordinary contact candidates.  The stage keeps the last
-step's forces for the energy ledger (the work done on the bonds by the trapezoid rule).
+bending.  Its batch holds three displacements, each measured from the positions and angles
+(not from velocities):
+
+.. math::
+    U_n - U_{n0} = R_a + R_b - d - U_{n0}, \qquad
+    \Delta U_s = \rho_a (\Delta\varphi - \Delta\theta_a) + \rho_b (\Delta\varphi - \Delta\theta_b), \qquad
+    \Delta\theta_{ab} = \Delta\theta_a - \Delta\theta_b
+
+with d the distance of the centres, phi the angle of the line of centres, theta the bodies'
+angles, Delta the change since the last evaluation, and rho = R - U_{n0}/2 the arms of the
+bond point at rest.  The bond law returns F_n = K_n (U_n - U_{n0}), F_s (its shear spring, so
+F_s = -K_s U_s), the bending moment M and whether the bond holds.  The forces applied are the
+gradient of the springs' energy V = K_n (U_n - U_{n0})^2/2 + K_s U_s^2/2 + k_r theta_ab^2/2:
+
+.. math::
+    \mathbf F_a = F_n \mathbf n + F_s \frac{\rho_a + \rho_b}{d}\,\mathbf t = -\mathbf F_b, \qquad
+    M_a = -\rho_a F_s + M, \qquad M_b = -\rho_b F_s - M
+
+so a bond is a conservative spring and the leapfrog scheme keeps a vibrating, spinning cluster's
+energy bounded.  (The velocity form dU_s = v_t dt with the arms of the current step, as for an
+ordinary contact, mixes the time levels of leapfrog's velocities and positions: a cluster
+spinning at 20 rad/s while it vibrates then gained energy steadily, 1.4 % in 13 s, an error of
+first order in dt.)  Broken bonds are removed and their discs become ordinary contact
+candidates.  The stage keeps the last step's forces for the energy ledger (the work done on the
+bonds by the trapezoid rule).
 """
 
 from __future__ import annotations
@@ -14,7 +34,6 @@ import numpy as np
 
 from contact_laws.bond import Bond, BondBatch
 from pydem_edu.energy import EnergyLedger
-from pydem_edu.stages.contacts import contact_kinematics
 from pydem_edu.state import BodyArrays, BondArrays, DiscArrays
 
 
@@ -31,11 +50,17 @@ class BondStage:
     def __len__(self) -> int:
         return len(self.bonds)
 
-    def set_rest_lengths(self, positions: np.ndarray, discs: DiscArrays) -> None:
-        """The rest overlap of every bond: its discs' overlap at ``positions`` (n_discs, 2) [m]."""
-        a, b = self.bonds.disc_a, self.bonds.disc_b
-        distance = np.hypot(*(positions[a] - positions[b]).T)
-        self.bonds.rest_overlap = discs.radius[a] + discs.radius[b] - distance
+    def set_rest_lengths(self, positions: np.ndarray, discs: DiscArrays, bodies: BodyArrays) -> None:
+        """The rest overlap of every bond, its discs' overlap at ``positions`` (n_discs, 2) [m], and the
+        angles its displacements are measured from."""
+        bonds = self.bonds
+        a, b = bonds.disc_a, bonds.disc_b
+        offset = positions[a] - positions[b]
+        distance = np.hypot(offset[:, 0], offset[:, 1])
+        bonds.rest_overlap = discs.radius[a] + discs.radius[b] - distance
+        bonds.line_angle = np.arctan2(offset[:, 1], offset[:, 0])
+        bonds.angle_a = bodies.angle[discs.body[a]].copy()
+        bonds.angle_b = bodies.angle[discs.body[b]].copy()
 
     def forces(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray | None, arm_y: np.ndarray | None,
                bodies: BodyArrays, discs: DiscArrays, increment_dt: float, ledger: EnergyLedger):
@@ -51,16 +76,19 @@ class BondStage:
         radius_a, radius_b = discs.radius[a], discs.radius[b]
         overlap = radius_a + radius_b - distance
         body_a, body_b = discs.body[a], discs.body[b]
-        omega = bodies.angular_velocity
-        a_x, a_y, b_x, b_y, v_x, v_y = contact_kinematics(
-            bodies.velocity, omega, body_a, radius_a - 0.5 * overlap, body_b, radius_b - 0.5 * overlap, n_x, n_y,
-            a, b, arm_x, arm_y)
+        # the displacements since the last evaluation, from positions and angles (module docstring)
+        rho_a, rho_b = radius_a - 0.5 * bonds.rest_overlap, radius_b - 0.5 * bonds.rest_overlap
+        line_angle = np.arctan2(d_y, d_x)
+        turn = np.remainder(line_angle - bonds.line_angle + np.pi, 2.0 * np.pi) - np.pi  # in [-pi, pi)
+        angle_a, angle_b = bodies.angle[body_a], bodies.angle[body_b]
+        turn_a, turn_b = angle_a - bonds.angle_a, angle_b - bonds.angle_b
         batch = BondBatch(
             stretch=overlap - bonds.rest_overlap,
-            shear_increment=(n_x * v_y - n_y * v_x) * increment_dt,
-            rotation_increment=(omega[body_a] - omega[body_b]) * increment_dt,
+            shear_increment=rho_a * (turn - turn_a) + rho_b * (turn - turn_b),
+            rotation_increment=turn_a - turn_b,
             kn=bonds.kn, ks=bonds.ks, radius=bonds.radius,
         )
+        bonds.line_angle, bonds.angle_a, bonds.angle_b = line_angle, angle_a.copy(), angle_b.copy()
         normal_force, shear_force, moment = np.empty(len(bonds)), np.empty(len(bonds)), np.empty(len(bonds))
         intact = np.empty(len(bonds), dtype=bool)
         stored = np.zeros(len(bonds))
@@ -75,10 +103,12 @@ class BondStage:
                 stored[rows] = law.stored_energy(sub, fn, fs, m)
         if self.track_energy:
             self._book_energy(batch, normal_force, shear_force, moment, stored, intact, ledger)
-        f_x = normal_force * n_x - shear_force * n_y
-        f_y = normal_force * n_y + shear_force * n_x
-        moment_a = a_x * f_y - a_y * f_x + moment
-        moment_b = b_y * f_x - b_x * f_y - moment
+        # the gradient of the springs' energy: F_n n + F_s (rho_a + rho_b) / d t on a, -that on b
+        tangential = shear_force * (rho_a + rho_b) / distance
+        f_x = normal_force * n_x - tangential * n_y
+        f_y = normal_force * n_y + tangential * n_x
+        moment_a = -rho_a * shear_force + moment
+        moment_b = -rho_b * shear_force - moment
         result = (np.concatenate([body_a, body_b]), np.concatenate([f_x, -f_x]),
                   np.concatenate([f_y, -f_y]), np.concatenate([moment_a, moment_b]))
         broke = not np.all(intact)
