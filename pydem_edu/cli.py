@@ -201,7 +201,8 @@ def _repose(args: argparse.Namespace) -> int:
     from pydem_edu.runs.repose import calibrate_friction, repose_study, stderr_log
     from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
 
-    scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, **(QUICK if args.quick else {}))
+    scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, pour_damping=args.pour_damping,
+                              base_disc_factor=args.base_disc_factor, **(QUICK if args.quick else {}))
     _require_seeds(args.seeds)
     if args.calibrate is not None and not 0.0 < args.calibrate < 90.0:
         raise ValueError(f"--calibrate {args.calibrate:g} deg: the target repose angle must lie in (0, 90) deg")
@@ -319,6 +320,10 @@ def build_parser() -> argparse.ArgumentParser:
     repose.add_argument("--calibrate", type=float, default=None, metavar="ANGLE",
                         help="find phi_m in [5, 45] deg giving this repose angle [deg] by bisection; exit status 1 "
                              "if no phi_m gets within 0.5 deg (calibration.json and .png say why)")
+    repose.add_argument("--pour-damping", type=float, default=0.0, metavar="CHI",
+                        help="Cundall's local damping while the heap forms, in [0, 1) (default 0: none)")
+    repose.add_argument("--base-disc-factor", type=float, default=1.0,
+                        help="radius of the fixed base discs over the material's disc radius (default 1)")
     repose.add_argument("--quick", action="store_true", help="a smaller heap")
     repose.add_argument("--out", default="repose", help="output directory (default: ./repose)")
     repose.add_argument("--overwrite", action="store_true")

@@ -119,6 +119,10 @@ def test_chute_and_repose_bad_input():
         ChuteScenario.from_preset("exp97", slope=40.0)
     with pytest.raises(ValueError, match="count = 5"):
         ReposeScenario(count=5)
+    with pytest.raises(ValueError, match="pour_damping"):
+        ReposeScenario(pour_damping=1.0)
+    with pytest.raises(ValueError, match="base_disc_factor"):
+        ReposeScenario(base_disc_factor=0.0)
     with pytest.raises(ValueError, match="phi_m = 95"):
         ReposeScenario(phi_m=95.0)
 
@@ -256,3 +260,29 @@ def test_the_calibration_command_writes_its_result_and_figure(monkeypatch, tmp_p
     assert abs(result["angle_deg"] - 33.5) <= 0.5 and result["phi_m"] == pytest.approx(28.5, abs=0.5)
     assert (out / "calibration.png").stat().st_size > 0
     assert "phi_m = 28" in capsys.readouterr().out
+
+
+def test_the_pour_damping_and_the_base_discs_are_parameters_of_the_heap(monkeypatch):
+    """The damping during the pour is Cundall's chi = pour_damping (none by default); the base discs
+    scale with base_disc_factor while the skin and the fit's bins keep the material's disc size."""
+    import pydem_edu.runs.repose as repose
+    from pydem_edu.damping import CundallLocalDamping, NoDamping
+
+    seen = []
+
+    class ReleasedError(Exception):
+        pass
+
+    def record(sim, indices):  # the outlet opens: the pour's damping is in place; stop there
+        seen.append(sim.damping)
+        raise ReleasedError
+
+    monkeypatch.setattr(repose.Simulation, "remove_walls", record)
+    for chi in (0.0, 0.3):
+        with pytest.raises(ReleasedError):
+            repose.run_repose(ReposeScenario(material="glass", count=60, pour_damping=chi, max_settle_time=0.02))
+    assert isinstance(seen[0], NoDamping) and isinstance(seen[1], CundallLocalDamping) and seen[1].chi == 0.3
+    fine = ReposeScenario(material="glass", base_disc_factor=0.5)
+    assert fine.base_radius == pytest.approx(0.5 * ReposeScenario(material="glass").base_radius)
+    assert fine.disc_radius == ReposeScenario(material="glass").disc_radius
+    assert len(fine.base()) > 1.9 * len(ReposeScenario(material="glass").base())

@@ -35,7 +35,7 @@ def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
     lid = scenario.outlet_lid()
     sim = Simulation(bodies, lid + scenario.hopper_walls() + scenario.end_walls(), particle_model=model,
                      wall_model=model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
-                     dt_safety=scenario.dt_safety, skin=scenario.base_radius)
+                     dt_safety=scenario.dt_safety, skin=scenario.disc_radius)
     return sim, list(range(len(lid)))
 
 
@@ -47,7 +47,7 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
     check = max(1, round(0.01 / sim.dt))
     sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
             max_duration=scenario.max_settle_time)
-    sim.damping = NoDamping()
+    sim.damping = CundallLocalDamping(scenario.pour_damping) if scenario.pour_damping > 0.0 else NoDamping()
     sim.remove_walls(sides)
     release = sim.time
     sim.run(until=lambda s: s.time - release > 0.3 and rms_speed(s) < scenario.rest_speed, check_every=check,
@@ -56,7 +56,7 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
     in_heap = ~sim.bodies.fixed & (body_y < scenario.base_radius + scenario.outlet_height)  # not left in the hopper
     mobile = in_heap[sim.discs.body]
     centres, radii = sim.disc_positions[mobile], sim.discs.radius[mobile]
-    fit = repose_angle(centres, radii, base=scenario.base_radius, bin_width=2.0 * scenario.base_radius)
+    fit = repose_angle(centres, radii, base=scenario.base_radius, bin_width=2.0 * scenario.disc_radius)
     at_rest = rms_speed(sim) < scenario.rest_speed
     result = {"angle_deg": fit["angle_deg"],
               "left_deg": fit["left"]["angle_deg"] if fit["left"] else None,

@@ -11,9 +11,11 @@ Our procedure (docs/section4.md), a heap poured from a hopper:
    material's disc radius (the rough base): ``outlet_height_factor`` (0.7) times the height of a
    heap at 35 deg, so that the heap grows up to the outlet and the last grains arrive gently.
 2. Settle in the closed hopper with Cundall damping (a preparation step), open the outlet, and let
-   the particles pour out without damping into a heap, until their rms speed is below
-   ``rest_speed``.  (A column collapse, tried first, leaves a pile 10-20 deg flatter than its
-   repose angle: the grains arrive with the momentum of the collapse.)
+   the particles pour out into a heap, until their rms speed is below ``rest_speed``: without
+   damping by default, or with Cundall's local damping ``pour_damping`` (chi of eq 7; PFC2D's
+   default for quasi-static problems is 0.7, and the paper does not say what it used; the angle
+   depends on it strongly: docs/section4.md).  (A column collapse, tried first, leaves a pile
+   10-20 deg flatter than its repose angle: the grains arrive with the momentum of the collapse.)
 3. Measure the repose angle of both flanks of the heap (the particles below the outlet;
    :func:`pydem_edu.measure.repose.repose_angle`).
 
@@ -53,8 +55,10 @@ class ReposeScenario:
     ``CRd`` (default: the material's particle-particle rebound, as in the chute), ``count``
     particles, the hopper (``outlet_diameters``, ``hopper_half_angle`` [deg from the vertical]),
     ``porosity`` and ``dispersity`` of the REDF packing, ``seed``, stiffness ``kn`` = ``ks``;
-    ``base_extent`` (half-length of the fixed base in heap heights); ``settle_damping``,
-    ``settle_speed``, ``rest_speed``, ``max_duration``.
+    ``base_extent`` (half-length of the fixed base in heap heights), ``base_disc_factor`` (the
+    fixed discs' radius over the material's disc radius: 1 by default; smaller makes a smoother
+    base); ``settle_damping``, ``settle_speed``; ``pour_damping`` (Cundall's chi while the heap
+    forms, in [0, 1), 0 by default), ``rest_speed``, ``max_duration``.
     """
 
     material: str = "vestolen"
@@ -70,7 +74,9 @@ class ReposeScenario:
     kn: float = 1.0e6
     ks: float = 1.0e6
     base_extent: float = 4.0
+    base_disc_factor: float = 1.0
     settle_damping: float = 0.7
+    pour_damping: float = 0.0
     settle_speed: float = 0.002
     max_settle_time: float = 0.5
     rest_speed: float = 0.002
@@ -86,12 +92,13 @@ class ReposeScenario:
         if not isinstance(self.count, int) or isinstance(self.count, bool) or self.count < 20:
             raise ValueError(f"count = {self.count!r} must be an integer >= 20")
         require_in_range("hopper_half_angle", self.hopper_half_angle, 0.0, 80.0, unit="deg")
-        for name in ("outlet_diameters", "outlet_height_factor", "kn", "ks", "base_extent", "settle_speed",
-                     "max_settle_time", "rest_speed", "max_duration"):
+        for name in ("outlet_diameters", "outlet_height_factor", "kn", "ks", "base_extent", "base_disc_factor",
+                     "settle_speed", "max_settle_time", "rest_speed", "max_duration"):
             require_positive(name, getattr(self, name))
         require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
         require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
+        require_in_range("pour_damping", self.pour_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
 
     def replace(self, **changes: object) -> ReposeScenario:
@@ -118,9 +125,14 @@ class ReposeScenario:
                         friction_deg=self.friction_deg)
 
     @property
-    def base_radius(self) -> float:
-        """Radius [m] of the fixed base discs: the material's disc radius."""
+    def disc_radius(self) -> float:
+        """Radius [m] of the material's discs."""
         return float(self.shape.discs[0][2])
+
+    @property
+    def base_radius(self) -> float:
+        """Radius [m] of the fixed base discs: ``base_disc_factor`` x the material's disc radius."""
+        return self.base_disc_factor * self.disc_radius
 
     def contact_model(self) -> ContactModel:
         return ContactModel(make_law("hysteretic_cr", CR=self.rebound), Coulomb())
