@@ -495,9 +495,10 @@ class Simulation:
         timestep.check(report, self.dt, self.max_self_weight_overlap)
         self.preflight_report = report
         largest = float(self.discs.radius.max())
-        arcs = self._wall_arrays.p1[self._wall_arrays.kind == 1, 0]
-        if np.any((arcs >= min(largest, largest / factor)) & (arcs <= max(largest, largest / factor))):
-            # an arc's radius lies between the old and the new largest disc: its links may change
+        walls = self._wall_arrays
+        if any(np.any(kind.array_too_tight(walls, rows, largest) != kind.array_too_tight(walls, rows, largest / factor))
+               for kind, rows in walls._kinds(np.arange(len(walls)))):
+            # a wall is too tight for the new largest disc and was not for the old (an arc): links may change
             walls = WallArrays.from_walls(self.walls, smallest_linked_arc=largest)
             if not np.array_equal(walls.surface, self._wall_arrays.surface):
                 walls.tan_friction = self._wall_arrays.tan_friction
@@ -608,6 +609,12 @@ class Simulation:
         if kernel not in ("auto", "numpy", "compiled"):
             raise ValueError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
         if kernel == "numpy":
+            return "numpy"
+        foreign = [w for w in self.walls if w.kind not in _compiled.WALL_KIND_CODES]
+        if foreign:  # a wall kind of the user's own: its geometry has no compiled twin
+            if kernel == "compiled":
+                raise ValueError(f"kernel='compiled': wall {foreign[0]!r} is of a kind without a compiled twin "
+                                 f"(the compiled narrow phase knows Segment and Arc); use kernel='numpy' or 'auto'")
             return "numpy"
         codes = {}
         for name, model in (("particle_model", self.particle_model), ("wall_model", self.wall_model)):

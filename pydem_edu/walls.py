@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from abc import ABC
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -37,6 +38,9 @@ class Wall(ABC):
     """
 
     SIDES: tuple[str, ...] = ("both",)
+    #: the row code of this kind of wall in :class:`WallArrays`: its index in :data:`WALL_KINDS`
+    #: (set by :func:`register_wall_kind`); the compiled narrow phase has a branch per built-in code
+    kind: ClassVar[int] = -1
 
     def __init__(self, material: Material, end_caps: tuple[bool, bool] = (True, True), side: str = "both") -> None:
         if not isinstance(material, Material):
@@ -51,6 +55,48 @@ class Wall(ABC):
     def side_sign(self) -> float:
         """0 for "both"; +1 for "left" / "inside", -1 for "right" / "outside"."""
         return {"both": 0.0, "left": 1.0, "inside": 1.0, "right": -1.0, "outside": -1.0}[self.side]
+
+    # A kind of wall owns its geometry: the numbers of its row in WallArrays, and the array
+    # methods below, each called once per step with the rows of this kind (``rows``: wall rows of
+    # ``arrays``, ``points`` (len(rows), 2) [m]).  A new shape is a new subclass with these methods,
+    # registered with :func:`register_wall_kind`; without a compiled twin it runs with kernel="numpy".
+    @abstractmethod
+    def geometry(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(p0, p1, angle0 [rad], span [rad]): the numbers of this wall's row in :class:`WallArrays`."""
+
+    @classmethod
+    @abstractmethod
+    def array_end_points(cls, arrays: WallArrays, rows: np.ndarray) -> np.ndarray:
+        """(len(rows), 2, 2): the start and end point [m] of each wall."""
+
+    @classmethod
+    @abstractmethod
+    def array_end_tangents(cls, arrays: WallArrays, rows: np.ndarray) -> np.ndarray:
+        """(len(rows), 2, 2): the unit tangent at the start and at the end of each wall, walking start -> end."""
+
+    @classmethod
+    @abstractmethod
+    def array_signed_side(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Signed distance [m] of each point from the wall's supporting line or curve, > 0 on its free
+        side (0 for a two-sided wall)."""
+
+    @classmethod
+    @abstractmethod
+    def array_beyond_end(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """True where a point lies beyond end ``end`` (0 start, 1 end) of its wall."""
+
+    @classmethod
+    @abstractmethod
+    def array_distance_and_gap(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray,
+                               open_ends: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distance with open ends [m], unit normal, distance with every end capped [m]), as
+        :meth:`WallArrays.distance_and_gap`."""
+
+    @classmethod
+    def array_too_tight(cls, arrays: WallArrays, rows: np.ndarray, size: float) -> np.ndarray:
+        """True for a wall on which a disc of radius ``size`` [m] could touch both its neighbours at once
+        (it then stays a surface of its own); none by default."""
+        return np.zeros(len(rows), dtype=bool)
 
 
 class Segment(Wall):
@@ -80,6 +126,76 @@ class Segment(Wall):
         """Points (n, 2) along the wall, for plotting."""
         s = np.linspace(0.0, 1.0, n)[:, None]
         return self.start + s * (self.end - self.start)
+
+    def geometry(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """p0 = start, p1 = end."""
+        return self.start, self.end, 0.0, 0.0
+
+    @classmethod
+    def array_end_points(cls, arrays: WallArrays, rows: np.ndarray) -> np.ndarray:
+        return np.stack([arrays.p0[rows], arrays.p1[rows]], axis=1)
+
+    @classmethod
+    def array_end_tangents(cls, arrays: WallArrays, rows: np.ndarray) -> np.ndarray:
+        direction = arrays.p1[rows] - arrays.p0[rows]
+        segment = direction / np.maximum(np.hypot(direction[:, 0], direction[:, 1]), 1e-300)[:, None]
+        return np.stack([segment, segment], axis=1)
+
+    @classmethod
+    def array_signed_side(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        d = arrays.p1[rows] - arrays.p0[rows]
+        free = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
+        return arrays.side[rows] * np.einsum("ij,ij->i", points - arrays.p0[rows], free)
+
+    @classmethod
+    def array_beyond_end(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Past the segment's end along its direction (s < 0 or s > 1)."""
+        start, direction = arrays.p0[rows], arrays.p1[rows] - arrays.p0[rows]
+        s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
+        return np.where(end == 0, s < 0.0, s > 1.0)
+
+    @classmethod
+    def array_distance_and_gap(cls, arrays: WallArrays, points: np.ndarray, wall: np.ndarray,
+                               open_ends: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The closest point at s = clip((x - p0).d / |d|^2, 0, 1); one-sided: the signed distance
+        along the free side's normal within the span (and just past an open end, sunk at a joint)."""
+        start, end = arrays.p0[wall], arrays.p1[wall]
+        direction = end - start
+        s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
+        open_end = ((s < 0.0) & ~arrays.caps[wall, 0]) | ((s > 1.0) & ~arrays.caps[wall, 1])
+        rows = np.flatnonzero(open_end) if open_ends else ()
+        if len(rows):  # the corner of a joint stays touchable, once
+            open_end[rows] = ~arrays._owns_corner(points[rows], wall[rows], (s[rows] > 1.0).astype(np.int64))
+        closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
+        capped, normal = _distance_and_normal(points - closest)
+        distance = np.where(open_end, np.inf, capped)
+        side = arrays.side[wall]
+        candidates = np.flatnonzero(side != 0.0)
+        if candidates.size:  # one-sided: signed distance along the free side's normal
+            d = direction[candidates]
+            length = np.hypot(d[:, 0], d[:, 1])
+            free = side[candidates, None] * np.column_stack([-d[:, 1], d[:, 0]]) / length[:, None]
+            signed = np.einsum("ij,ij->i", points[candidates] - start[candidates], free)
+            t = s[candidates]
+            beyond = np.maximum(-t, t - 1.0).clip(min=0.0) * length  # distance past the nearer end [m]
+            # within the span; or just past an open end (a joint of a profile) but deeper below
+            # the surface than it is past the end: a disc sinking at a joint stays on the surface.
+            # Past a capped end (the far end of a bed) a disc falls off as past a thin wall.
+            near_end = (t > 1.0).astype(np.int64)
+            open_end_near = ~arrays.caps[wall[candidates], near_end]
+            sunk = (signed < 0.0) & (beyond <= -signed) & open_end_near
+            rows = np.flatnonzero(sunk)
+            if rows.size:  # ... and on the solid side of the neighbour too (not in free space above it)
+                other = arrays.neighbour[wall[candidates[rows]], near_end[rows]]
+                joined = np.flatnonzero(other >= 0)
+                below = np.ones(rows.size, dtype=bool)
+                below[joined] = arrays._signed_side(points[candidates[rows[joined]]], other[joined]) < 0.0
+                sunk[rows] = below
+            use = (beyond == 0.0) | sunk
+            rows = candidates[use]
+            normal[rows] = free[use]
+            distance[rows] = capped[rows] = signed[use]
+        return distance, normal, capped
 
 
 class Arc(Wall):
@@ -115,6 +231,95 @@ class Arc(Wall):
     def sample(self, n: int = 64) -> np.ndarray:
         t = np.radians(self.start_deg + np.linspace(0.0, self.span_deg, n))
         return self.center + self.radius * np.column_stack([np.cos(t), np.sin(t)])
+
+    def geometry(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """p0 = centre, p1 = (radius, 0), angle0 = start angle, span [rad]."""
+        return self.center, np.array([self.radius, 0.0]), math.radians(self.start_deg), math.radians(self.span_deg)
+
+    @classmethod
+    def array_end_points(cls, arrays: WallArrays, rows: np.ndarray) -> np.ndarray:
+        ends = np.zeros((len(rows), 2, 2))
+        for e, angle in enumerate((arrays.angle0[rows], arrays.angle0[rows] + arrays.span[rows])):
+            ends[:, e] = arrays.p0[rows] + arrays.p1[rows, :1] * np.column_stack([np.cos(angle), np.sin(angle)])
+        return ends
+
+    @classmethod
+    def array_end_tangents(cls, arrays: WallArrays, rows: np.ndarray) -> np.ndarray:
+        tangents = np.zeros((len(rows), 2, 2))
+        for e, angle in enumerate((arrays.angle0[rows], arrays.angle0[rows] + arrays.span[rows])):
+            tangents[:, e] = np.column_stack([-np.sin(angle), np.cos(angle)])  # counter-clockwise
+        return tangents
+
+    @classmethod
+    def array_signed_side(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        rho = np.hypot(*(points - arrays.p0[rows]).T)
+        return arrays.side[rows] * (arrays.p1[rows, 0] - rho)
+
+    @classmethod
+    def array_beyond_end(cls, arrays: WallArrays, points: np.ndarray, rows: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Outside the arc's angular span, on the side of end ``end`` (the end whose angle is closer)."""
+        radial = points - arrays.p0[rows]
+        relative = np.mod(np.arctan2(radial[:, 1], radial[:, 0]) - arrays.angle0[rows], 2.0 * np.pi)
+        past = relative > arrays.span[rows]
+        # outside the span: the end whose angle is closer (mid-way through the gap)
+        nearer_start = relative - arrays.span[rows] > 0.5 * (2.0 * np.pi - arrays.span[rows])
+        return past & np.where(end == 0, nearer_start, ~nearer_start)
+
+    @classmethod
+    def array_distance_and_gap(cls, arrays: WallArrays, points: np.ndarray, wall: np.ndarray,
+                               open_ends: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Within the span the closest point is on the circle, else the nearer end; one-sided within
+        the span: side (R - rho), the normal towards the free side."""
+        center, radius = arrays.p0[wall], arrays.p1[wall, 0]
+        radial = points - center
+        rho = np.hypot(radial[:, 0], radial[:, 1])
+        relative = np.mod(np.arctan2(radial[:, 1], radial[:, 0]) - arrays.angle0[wall], 2.0 * np.pi)
+        within = relative <= arrays.span[wall]
+        on_circle = center + radial * (radius / np.where(rho > 0.0, rho, 1.0))[:, None]
+        a0 = arrays.angle0[wall]
+        a1 = a0 + arrays.span[wall]
+        end0 = center + radius[:, None] * np.column_stack([np.cos(a0), np.sin(a0)])
+        end1 = center + radius[:, None] * np.column_stack([np.cos(a1), np.sin(a1)])
+        nearer0 = np.sum((points - end0) ** 2, axis=1) <= np.sum((points - end1) ** 2, axis=1)
+        end = np.where(nearer0[:, None], end0, end1)
+        closest = np.where(within[:, None], on_circle, end)
+        open_end = ~within & np.where(nearer0, ~arrays.caps[wall, 0], ~arrays.caps[wall, 1])
+        rows = np.flatnonzero(open_end) if open_ends else ()
+        if len(rows):  # the corner of a joint stays touchable, once
+            open_end[rows] = ~arrays._owns_corner(points[rows], wall[rows], (~nearer0[rows]).astype(np.int64))
+        capped, normal = _distance_and_normal(points - closest)
+        distance = np.where(open_end, np.inf, capped)
+        side = arrays.side[wall]
+        one_sided = (side != 0.0) & within & (rho > 0.0)
+        if np.any(one_sided):  # inside free (+1): distance R - rho, normal towards the centre
+            rows = np.flatnonzero(one_sided)
+            outward = radial[rows] / rho[rows, None]
+            normal[rows] = -side[rows, None] * outward
+            distance[rows] = capped[rows] = side[rows] * (radius[rows] - rho[rows])
+        return distance, normal, capped
+
+    @classmethod
+    def array_too_tight(cls, arrays: WallArrays, rows: np.ndarray, size: float) -> np.ndarray:
+        """An arc whose free concave side is tighter than ``size``: a disc in it touches both neighbours."""
+        return (arrays.side[rows] >= 0.0) & (arrays.p1[rows, 0] < size)
+
+
+#: the kinds of wall, by row code (``Wall.kind``): Segment 0, Arc 1 (the compiled narrow phase's codes)
+WALL_KINDS: list[type[Wall]] = []
+
+
+def register_wall_kind(kind: type[Wall]) -> type[Wall]:
+    """Give a Wall subclass its row code (the next free one) so that :class:`WallArrays` accepts it."""
+    if not (isinstance(kind, type) and issubclass(kind, Wall)):
+        raise TypeError(f"register_wall_kind needs a Wall subclass, got {kind!r}")
+    if kind not in WALL_KINDS:
+        kind.kind = len(WALL_KINDS)
+        WALL_KINDS.append(kind)
+    return kind
+
+
+register_wall_kind(Segment)
+register_wall_kind(Arc)
 
 
 def slope_arc_flat(
@@ -223,14 +428,10 @@ class WallArrays:
         angle0 = np.zeros(n)
         span = np.zeros(n)
         for k, wall in enumerate(walls):
-            if isinstance(wall, Segment):
-                p0[k], p1[k] = wall.start, wall.end
-            elif isinstance(wall, Arc):
-                kind[k] = 1
-                p0[k], p1[k] = wall.center, (wall.radius, 0.0)
-                angle0[k], span[k] = math.radians(wall.start_deg), math.radians(wall.span_deg)
-            else:
-                raise TypeError(f"walls must be Segment or Arc, got {wall!r}")
+            if not isinstance(wall, Wall) or not 0 <= wall.kind < len(WALL_KINDS):
+                raise TypeError(f"walls must be Segment or Arc (or a registered Wall kind), got {wall!r}")
+            kind[k] = wall.kind
+            p0[k], p1[k], angle0[k], span[k] = wall.geometry()
         arrays = cls(
             kind=kind,
             p0=p0,
@@ -258,22 +459,26 @@ class WallArrays:
         return int(self.surface.max()) + 1 if len(self) else 0
 
     # ------------------------------------------------------------------ joints
+    def _kinds(self, wall: np.ndarray):
+        """(kind of wall, positions in ``wall``) for each kind of wall among the rows ``wall``."""
+        codes = self.kind[wall]
+        for code in np.unique(codes):
+            yield WALL_KINDS[int(code)], np.flatnonzero(codes == code)
+
     def end_points(self) -> np.ndarray:
         """(n, 2, 2): the start and end point [m] of every wall."""
-        ends = np.stack([self.p0, self.p1], axis=1)
-        arcs = np.flatnonzero(self.kind == 1)
-        for e, angle in enumerate((self.angle0[arcs], self.angle0[arcs] + self.span[arcs])):
-            ends[arcs, e] = self.p0[arcs] + self.p1[arcs, :1] * np.column_stack([np.cos(angle), np.sin(angle)])
+        ends = np.zeros((len(self), 2, 2))
+        every = np.arange(len(self))
+        for kind, rows in self._kinds(every):
+            ends[rows] = kind.array_end_points(self, rows)
         return ends
 
     def end_tangents(self) -> np.ndarray:
         """(n, 2, 2): the unit tangent at the start and at the end of every wall, walking start -> end."""
-        direction = self.p1 - self.p0
-        segment = direction / np.maximum(np.hypot(direction[:, 0], direction[:, 1]), 1e-300)[:, None]
-        tangents = np.stack([segment, segment], axis=1)
-        arcs = np.flatnonzero(self.kind == 1)
-        for e, angle in enumerate((self.angle0[arcs], self.angle0[arcs] + self.span[arcs])):
-            tangents[arcs, e] = np.column_stack([-np.sin(angle), np.cos(angle)])  # counter-clockwise
+        tangents = np.zeros((len(self), 2, 2))
+        every = np.arange(len(self))
+        for kind, rows in self._kinds(every):
+            tangents[rows] = kind.array_end_tangents(self, rows)
         return tangents
 
     def _find_joints(self, smallest_linked_arc: float = 0.0) -> None:
@@ -324,7 +529,9 @@ class WallArrays:
                 & (self.tan_friction[wall_a] == self.tan_friction[wall_b]))
         # one contact per surface holds while a disc cannot touch two of its parts at once: no arc
         # whose concave side is free and tighter than the largest disc
-        tight = (self.kind == 1) & (self.side >= 0.0) & (self.p1[:, 0] < smallest_linked_arc)
+        tight = np.zeros(n, dtype=bool)
+        for kind, rows in self._kinds(np.arange(n)):
+            tight[rows] = kind.array_too_tight(self, rows, smallest_linked_arc)
         link = same & (smooth | convex) & ~tight[wall_a] & ~tight[wall_b]
         parent = np.arange(n)
 
@@ -344,39 +551,17 @@ class WallArrays:
     def _signed_side(self, points: np.ndarray, wall: np.ndarray) -> np.ndarray:
         """Signed distance [m] of each point from the supporting line (segment) or circle (arc) of a
         one-sided ``wall``, > 0 on its free side (0 for a two-sided wall)."""
-        side = self.side[wall]
         signed = np.zeros(len(wall))
-        is_arc = self.kind[wall] == 1
-        rows = np.flatnonzero(~is_arc)
-        if rows.size:
-            d = self.p1[wall[rows]] - self.p0[wall[rows]]
-            free = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
-            signed[rows] = side[rows] * np.einsum("ij,ij->i", points[rows] - self.p0[wall[rows]], free)
-        rows = np.flatnonzero(is_arc)
-        if rows.size:
-            rho = np.hypot(*(points[rows] - self.p0[wall[rows]]).T)
-            signed[rows] = side[rows] * (self.p1[wall[rows], 0] - rho)
+        for kind, rows in self._kinds(wall):
+            signed[rows] = kind.array_signed_side(self, points[rows], wall[rows])
         return signed
 
     def _beyond_end(self, points: np.ndarray, wall: np.ndarray, end: np.ndarray) -> np.ndarray:
         """True where a point lies beyond end ``end`` (0 start, 1 end) of ``wall``: past the segment's
         end along its direction, or outside the arc's angular span on that end's side."""
         beyond = np.zeros(len(wall), dtype=bool)
-        is_arc = self.kind[wall] == 1
-        rows = np.flatnonzero(~is_arc)
-        if rows.size:
-            start, direction = self.p0[wall[rows]], self.p1[wall[rows]] - self.p0[wall[rows]]
-            s = np.einsum("ij,ij->i", points[rows] - start, direction) / np.einsum("ij,ij->i", direction, direction)
-            beyond[rows] = np.where(end[rows] == 0, s < 0.0, s > 1.0)
-        rows = np.flatnonzero(is_arc)
-        if rows.size:
-            w = wall[rows]
-            radial = points[rows] - self.p0[w]
-            relative = np.mod(np.arctan2(radial[:, 1], radial[:, 0]) - self.angle0[w], 2.0 * np.pi)
-            past = relative > self.span[w]
-            # outside the span: the end whose angle is closer (mid-way through the gap)
-            nearer_start = relative - self.span[w] > 0.5 * (2.0 * np.pi - self.span[w])
-            beyond[rows] = past & np.where(end[rows] == 0, nearer_start, ~nearer_start)
+        for kind, rows in self._kinds(wall):
+            beyond[rows] = kind.array_beyond_end(self, points[rows], wall[rows], end[rows])
         return beyond
 
     def _owns_corner(self, points: np.ndarray, wall: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -409,84 +594,13 @@ class WallArrays:
         which needs the capped distance only) skips the corners' ownership.
         """
         if not np.any(self.kind):  # segments only (the common case): no split
-            return self._segment(points, wall, open_ends)
+            return Segment.array_distance_and_gap(self, points, wall, open_ends)
         distance = np.full(len(wall), np.inf)
         capped = np.full(len(wall), np.inf)
         normal = np.zeros((len(wall), 2))
-        is_arc = self.kind[wall] == 1
-        for rows, function in ((np.flatnonzero(~is_arc), self._segment), (np.flatnonzero(is_arc), self._arc)):
-            if rows.size:
-                distance[rows], normal[rows], capped[rows] = function(points[rows], wall[rows], open_ends)
-        return distance, normal, capped
-
-    def _segment(self, points: np.ndarray, wall: np.ndarray,
-                 open_ends: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        start, end = self.p0[wall], self.p1[wall]
-        direction = end - start
-        s = np.einsum("ij,ij->i", points - start, direction) / np.einsum("ij,ij->i", direction, direction)
-        open_end = ((s < 0.0) & ~self.caps[wall, 0]) | ((s > 1.0) & ~self.caps[wall, 1])
-        rows = np.flatnonzero(open_end) if open_ends else ()
-        if len(rows):  # the corner of a joint stays touchable, once
-            open_end[rows] = ~self._owns_corner(points[rows], wall[rows], (s[rows] > 1.0).astype(np.int64))
-        closest = start + np.clip(s, 0.0, 1.0)[:, None] * direction
-        capped, normal = _distance_and_normal(points - closest)
-        distance = np.where(open_end, np.inf, capped)
-        side = self.side[wall]
-        candidates = np.flatnonzero(side != 0.0)
-        if candidates.size:  # one-sided: signed distance along the free side's normal
-            d = direction[candidates]
-            length = np.hypot(d[:, 0], d[:, 1])
-            free = side[candidates, None] * np.column_stack([-d[:, 1], d[:, 0]]) / length[:, None]
-            signed = np.einsum("ij,ij->i", points[candidates] - start[candidates], free)
-            t = s[candidates]
-            beyond = np.maximum(-t, t - 1.0).clip(min=0.0) * length  # distance past the nearer end [m]
-            # within the span; or just past an open end (a joint of a profile) but deeper below
-            # the surface than it is past the end: a disc sinking at a joint stays on the surface.
-            # Past a capped end (the far end of a bed) a disc falls off as past a thin wall.
-            near_end = (t > 1.0).astype(np.int64)
-            open_end_near = ~self.caps[wall[candidates], near_end]
-            sunk = (signed < 0.0) & (beyond <= -signed) & open_end_near
-            rows = np.flatnonzero(sunk)
-            if rows.size:  # ... and on the solid side of the neighbour too (not in free space above it)
-                other = self.neighbour[wall[candidates[rows]], near_end[rows]]
-                joined = np.flatnonzero(other >= 0)
-                below = np.ones(rows.size, dtype=bool)
-                below[joined] = self._signed_side(points[candidates[rows[joined]]], other[joined]) < 0.0
-                sunk[rows] = below
-            use = (beyond == 0.0) | sunk
-            rows = candidates[use]
-            normal[rows] = free[use]
-            distance[rows] = capped[rows] = signed[use]
-        return distance, normal, capped
-
-    def _arc(self, points: np.ndarray, wall: np.ndarray,
-             open_ends: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        center, radius = self.p0[wall], self.p1[wall, 0]
-        radial = points - center
-        rho = np.hypot(radial[:, 0], radial[:, 1])
-        relative = np.mod(np.arctan2(radial[:, 1], radial[:, 0]) - self.angle0[wall], 2.0 * np.pi)
-        within = relative <= self.span[wall]
-        on_circle = center + radial * (radius / np.where(rho > 0.0, rho, 1.0))[:, None]
-        a0 = self.angle0[wall]
-        a1 = a0 + self.span[wall]
-        end0 = center + radius[:, None] * np.column_stack([np.cos(a0), np.sin(a0)])
-        end1 = center + radius[:, None] * np.column_stack([np.cos(a1), np.sin(a1)])
-        nearer0 = np.sum((points - end0) ** 2, axis=1) <= np.sum((points - end1) ** 2, axis=1)
-        end = np.where(nearer0[:, None], end0, end1)
-        closest = np.where(within[:, None], on_circle, end)
-        open_end = ~within & np.where(nearer0, ~self.caps[wall, 0], ~self.caps[wall, 1])
-        rows = np.flatnonzero(open_end) if open_ends else ()
-        if len(rows):  # the corner of a joint stays touchable, once
-            open_end[rows] = ~self._owns_corner(points[rows], wall[rows], (~nearer0[rows]).astype(np.int64))
-        capped, normal = _distance_and_normal(points - closest)
-        distance = np.where(open_end, np.inf, capped)
-        side = self.side[wall]
-        one_sided = (side != 0.0) & within & (rho > 0.0)
-        if np.any(one_sided):  # inside free (+1): distance R - rho, normal towards the centre
-            rows = np.flatnonzero(one_sided)
-            outward = radial[rows] / rho[rows, None]
-            normal[rows] = -side[rows, None] * outward
-            distance[rows] = capped[rows] = side[rows] * (radius[rows] - rho[rows])
+        for kind, rows in self._kinds(wall):
+            distance[rows], normal[rows], capped[rows] = kind.array_distance_and_gap(self, points[rows], wall[rows],
+                                                                                      open_ends)
         return distance, normal, capped
 
 

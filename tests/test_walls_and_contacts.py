@@ -109,3 +109,30 @@ def test_removing_walls_releases_the_bodies_and_keeps_the_ledger_balanced():
     sim.run(duration=0.5)
     assert sim.bodies.velocity[0, 1] == pytest.approx(-9.81 * 0.5, rel=0.01), "it falls freely once the V is gone"
     assert abs(sim.energy.residual) < 1e-3 * abs(sim.energy.gravitational) + 1.0
+
+
+def test_a_wall_kind_of_ones_own_is_one_class():
+    """A registered Wall subclass brings its own geometry (here a Segment's, under a new row code):
+    the NumPy kernel runs it, "auto" falls back to NumPy, "compiled" says why it cannot."""
+    from pydem_edu.walls import WALL_KINDS, register_wall_kind
+
+    class Ledge(Segment):
+        pass
+
+    register_wall_kind(Ledge)
+    try:
+        assert Ledge.kind == len(WALL_KINDS) - 1 >= 2 and Segment.kind == 0
+        def drop(wall_class, kernel):
+            walls = [wall_class((-3.0, 0.0), (3.0, 0.0), BED, side="left")]
+            bodies = [Disc(0.3, ROCK, position=(0.4 * k - 0.8, 0.5 + 0.7 * k), velocity=(0.5, 0.0)) for k in range(5)]
+            model = ContactModel(HystereticCR(CR=0.2), Coulomb())
+            return Simulation(bodies, walls, particle_model=model, kernel=kernel).run(duration=1.5)
+
+        own = drop(Ledge, "auto")
+        assert own.kernel == "numpy" and own._wall_arrays.kind.tolist() == [Ledge.kind]
+        np.testing.assert_array_equal(own.bodies.position, drop(Segment, "numpy").bodies.position)
+        assert len(own.contacts) > 0
+        with pytest.raises(ValueError, match="without a compiled twin"):
+            drop(Ledge, "compiled")
+    finally:
+        WALL_KINDS.remove(Ledge)

@@ -38,6 +38,9 @@ from contact_laws.walton_braun import walton_braun_contact
 if "NUMBA_THREADING_LAYER" not in os.environ:
     numba.config.THREADING_LAYER = "workqueue"
 
+#: the wall kinds (``Wall.kind``) the compiled wall geometry has a branch for: Segment 0, Arc 1
+WALL_KIND_CODES = (0, 1)
+
 # the laws the compiled loop knows, by code (a branch per law inside the loop; Numba compiles
 # each twin once and inlines it)
 NORMAL_TWINS = (linear_elastic_contact, hysteretic_cr_contact, walton_braun_contact, linear_dashpot_contact)
