@@ -38,19 +38,29 @@ DONE, REBUILD, OVERLAP_PAIRS, OVERLAP_WALLS, NOT_FINITE = 0, 1, 2, 3, 4
 
 
 @njit(cache=True)
-def _disc_coordinates(position, angle, disc_body, offset, direct, has_offsets, x, y, arm_x, arm_y):
-    """Disc centres (x, y) [m] and, for bodies of several discs, their arms (in place)."""
-    for i in range(disc_body.shape[0]):
-        if direct:
+def _disc_coordinates(position, angle, disc_body, offset, direct, has_offsets, x, y, arm_x, arm_y, cosine, sine):
+    """Disc centres (x, y) [m] and, for bodies of several discs, their arms (in place).
+
+    cos and sin of each body's angle are taken once per body (into ``cosine``, ``sine``), not once
+    per disc: for the two-disc clumps of section 3 that halves this stage (42 -> 23 us for 1769
+    clumps, measured).
+    """
+    if direct:
+        for i in range(disc_body.shape[0]):
             x[i] = position[i, 0]
             y[i] = position[i, 1]
-            continue
+        return
+    if has_offsets:
+        for b in range(angle.shape[0]):
+            cosine[b] = math.cos(angle[b])
+            sine[b] = math.sin(angle[b])
+    for i in range(disc_body.shape[0]):
         body = disc_body[i]
         x[i] = position[body, 0]
         y[i] = position[body, 1]
         if has_offsets:
-            c = math.cos(angle[body])
-            s = math.sin(angle[body])
+            c = cosine[body]
+            s = sine[body]
             arm_x[i] = c * offset[i, 0] - s * offset[i, 1]
             arm_y[i] = s * offset[i, 0] + c * offset[i, 1]
             x[i] = x[i] + arm_x[i]
@@ -62,8 +72,8 @@ def leapfrog_steps(max_steps, dt, increment_dt,
                    position, velocity, angle, omega, mass, inverse_mass, inverse_inertia, gravity_on_mobile, mobile,
                    gravity, disc_body, offset, direct, has_offsets, reference, half_skin, chi,
                    track_energy, max_overlap_fraction,
-                   pairs, pair_history, pair_law, wall_set, wall_history, wall_law, wall_geometry,
-                   ledger, stored, parallel):
+                   pairs, pair_history, pair_previous, pair_law, wall_set, wall_history, wall_previous, wall_law,
+                   wall_geometry, ledger, stored, parallel):
     """Up to ``max_steps`` leapfrog steps of ``dt`` [s]; the body arrays are advanced in place.
 
     ``pairs`` = (first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
@@ -74,6 +84,8 @@ def leapfrog_steps(max_steps, dt, increment_dt,
     reads.  ``ledger`` = [dissipated normal, dissipated friction, dissipated damping] [J] and
     ``stored`` = [pairs normal, pairs shear, walls normal, walls shear] [J] are updated in place.
     ``parallel``: the particle pairs' contact loop on Numba's threads (the same result bit for bit).
+    ``*_previous``: candidate rows (ascending) of each set's contacts at the last evaluation (their
+    history rows are cleared when they open; :func:`~pydem_edu.contacts.compiled.contact_forces`).
 
     Returns (steps done, status, pair history, wall history, the last evaluation's pair contacts
     (rows, U, n_x, n_y, F_n, F_s, point x, point y), its wall contacts (the same and the wall
@@ -87,6 +99,8 @@ def leapfrog_steps(max_steps, dt, increment_dt,
     arm_y = np.empty(n_discs if has_offsets else 0)
     force = np.empty((n_bodies, 2))
     moment = np.empty(n_bodies)
+    cosine = np.empty(n_bodies)
+    sine = np.empty(n_bodies)
     velocity_before = velocity.copy()
     omega_before = omega.copy()
     (p_first, p_second, p_body_first, p_body_second, p_radius_first, p_radius_sum, p_smaller, p_kn, p_ks, p_tan,
@@ -103,7 +117,7 @@ def leapfrog_steps(max_steps, dt, increment_dt,
     done = 0
     while done < max_steps:
         # 1. disc positions; 2. the Verlet list still valid?
-        _disc_coordinates(position, angle, disc_body, offset, direct, has_offsets, x, y, arm_x, arm_y)
+        _disc_coordinates(position, angle, disc_body, offset, direct, has_offsets, x, y, arm_x, arm_y, cosine, sine)
         if moved_more_than(x, y, reference, half_skin):
             status = REBUILD
             break
@@ -115,19 +129,22 @@ def leapfrog_steps(max_steps, dt, increment_dt,
             (new, f_n, f_s, point_x, point_y, work_n, work_s, stored_n, stored_s, worst) = contact_forces_parallel(
                 False, rows, overlap, n_x, n_y, signed, p_first, p_second, p_body_first, p_body_second,
                 p_radius_first, p_radius_sum, p_smaller, p_kn, p_ks, p_tan, p_mass, x, y, arm_x, arm_y, velocity,
-                omega, pair_history, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1], pair_law[2],
+                omega, pair_history, pair_previous, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1],
+                pair_law[2],
                 pair_law[3], pair_law[4], pair_law[5], dt, increment_dt, max_overlap_fraction, force, moment)
         else:
             (new, f_n, f_s, point_x, point_y, work_n, work_s, stored_n, stored_s, worst) = contact_forces(
                 False, rows, overlap, n_x, n_y, signed, p_first, p_second, p_body_first, p_body_second,
                 p_radius_first, p_radius_sum, p_smaller, p_kn, p_ks, p_tan, p_mass, x, y, arm_x, arm_y, velocity,
-                omega, pair_history, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1], pair_law[2],
+                omega, pair_history, pair_previous, pair_law[6], pair_law[7], track_energy, pair_law[0], pair_law[1],
+                pair_law[2],
                 pair_law[3], pair_law[4], pair_law[5], dt, increment_dt, max_overlap_fraction, force, moment)
         pair_last = (rows, overlap, n_x, n_y, f_n, f_s, point_x, point_y)
         if worst >= 0:
             status = OVERLAP_PAIRS
             break
         pair_history = new
+        pair_previous = rows
         if track_energy:
             ledger[0] += work_n - (stored_n - stored[0])
             ledger[1] += work_s - (stored_s - stored[1])
@@ -139,13 +156,15 @@ def leapfrog_steps(max_steps, dt, increment_dt,
         (new, f_n, f_s, point_x, point_y, work_n, work_s, stored_n, stored_s, worst) = contact_forces(
             True, rows, overlap, n_x, n_y, signed, w_first, w_second, w_body_first, w_body_second, w_radius_first,
             w_radius_sum, w_smaller, w_kn, w_ks, w_tan, w_mass, x, y, arm_x, arm_y, velocity, omega,
-            wall_history, wall_law[6], wall_law[7], track_energy, wall_law[0], wall_law[1], wall_law[2],
+            wall_history, wall_previous, wall_law[6], wall_law[7], track_energy, wall_law[0], wall_law[1],
+            wall_law[2],
             wall_law[3], wall_law[4], wall_law[5], dt, increment_dt, max_overlap_fraction, force, moment)
         wall_last = (rows, overlap, n_x, n_y, f_n, f_s, point_x, point_y, touched)
         if worst >= 0:
             status = OVERLAP_WALLS
             break
         wall_history = new
+        wall_previous = rows
         if track_energy:
             ledger[0] += work_n - (stored_n - stored[2])
             ledger[1] += work_s - (stored_s - stored[3])

@@ -302,24 +302,29 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
                    first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
                    kn, ks, tan_friction, effective_mass,
                    x, y, arm_x, arm_y, velocity, omega,
-                   history, normal_fields, tangential_fields, track_energy,
+                   history, previous_rows, normal_fields, tangential_fields, track_energy,
                    normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
                    dt, increment_dt, max_overlap_fraction, force, moment):
     """Forces of one contact set, added to ``force`` (n_bodies, 2) and ``moment`` (n_bodies,) in place.
 
     Same arithmetic as ``ContactStage.forces`` (see there for the equations).  Returns
-    (new history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
+    (history, F_n, F_s, contact point x, contact point y, normal work, shear work, stored
     normal energy, stored shear energy, index of the worst overlap past max_overlap_fraction or -1).
+
+    The history is updated in place, row by row: each contact's row gets its new values, and the
+    rows of the contacts of the last evaluation that have opened (``previous_rows``, ascending)
+    are set to zero (:func:`_clear_opened`), which is what the NumPy path's fresh array holds
+    there.  No (fields x candidates) array is made and zeroed every step.
     """
     n_contacts = rows.shape[0]
-    n_fields, n_candidates = history.shape
-    new_history = np.zeros((n_fields, n_candidates))
+    new_history = history
     i_overlap = normal_fields + tangential_fields
     has_arms = arm_x.shape[0] > 0
     normal_force = np.empty(n_contacts)
     shear_force = np.empty(n_contacts)
     point_x = np.empty(n_contacts)
     point_y = np.empty(n_contacts)
+    work_normal = 0.0
     work_shear = 0.0
     stored_normal_sum = 0.0
     stored_shear_sum = 0.0
@@ -355,7 +360,8 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             v_x -= velocity[b, 0] - omega[b] * b_y
             v_y -= velocity[b, 1] + omega[b] * b_x
         # the batch of eqs 4-9 for this contact
-        overlap_increment = u - max(history[i_overlap, row], 0.0)
+        old_overlap = history[i_overlap, row]
+        overlap_increment = u - max(old_overlap, 0.0)
         normal_rate = -(v_x * n_x + v_y * n_y)
         shear_increment = (n_x * v_y - n_y * v_x) * increment_dt
         h_normal = history[0, row] if normal_fields else 0.0
@@ -372,6 +378,9 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
         if ratio > worst_ratio:
             worst_ratio = ratio
             worst = k
+        if track_energy:  # the work on the normal spring from the last evaluation to this one
+            work_normal += 0.5 * (history[i_overlap + 1, row] + f_n) * (signed_overlap[row] - old_overlap)
+            work_shear -= 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
         if normal_fields:
             new_history[0, row] = h_normal
         if normal_fields > 1:
@@ -380,7 +389,6 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             new_history[normal_fields, row] = h_tangential
         new_history[i_overlap, row] = u
         if track_energy:
-            work_shear -= 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
             new_history[i_overlap + 1, row] = f_n
             new_history[i_overlap + 2, row] = f_s
             new_history[i_overlap + 3, row] = stored_n
@@ -401,18 +409,34 @@ def contact_forces(is_wall, rows, overlap, normal_x, normal_y, signed_overlap,
             force[b, 0] -= f_x
             force[b, 1] -= f_y
             moment[b] += b_y * f_x - b_x * f_y
-    work_normal = 0.0
-    if track_energy:
-        # normal work over every candidate that was or is in contact (opened contacts included)
-        for i in range(n_candidates):
-            old = history[i_overlap + 1, i]
-            new = new_history[i_overlap + 1, i]
-            if old != 0.0 or new != 0.0:
-                work_normal += 0.5 * (old + new) * (signed_overlap[i] - history[i_overlap, i])
-        for i in range(n_candidates):
-            new_history[i_overlap, i] = signed_overlap[i]
+    work_normal += _clear_opened(history, rows, previous_rows, signed_overlap, i_overlap, track_energy)
     return (new_history, normal_force, shear_force, point_x, point_y, work_normal, work_shear,
             stored_normal_sum, stored_shear_sum, worst)
+
+
+@njit(cache=True)
+def _clear_opened(history, rows, previous_rows, signed_overlap, i_overlap, track_energy):
+    """Zero the history rows of the contacts that have opened since the last evaluation (in
+    ``previous_rows``, not in ``rows``; both ascending) and return the ledger's normal work on them
+    (their last force over the displacement to the gap); with the ledger, every candidate's overlap
+    field becomes its signed overlap (the gap, < 0, of a non-contact)."""
+    n_fields = history.shape[0]
+    work_normal = 0.0
+    k = 0
+    for j in range(previous_rows.shape[0]):
+        row = previous_rows[j]
+        while k < rows.shape[0] and rows[k] < row:
+            k += 1
+        if k < rows.shape[0] and rows[k] == row:
+            continue  # still in contact: its row holds the new values
+        if track_energy:
+            work_normal += 0.5 * history[i_overlap + 1, row] * (signed_overlap[row] - history[i_overlap, row])
+        for f in range(n_fields):
+            history[f, row] = 0.0
+    if track_energy:
+        for i in range(history.shape[1]):
+            history[i_overlap, i] = signed_overlap[i]
+    return work_normal
 
 
 @njit(cache=True, parallel=True)
@@ -420,7 +444,7 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
                     first, second, body_first, body_second, radius_first, radius_sum, smaller_radius,
                     kn, ks, tan_friction, effective_mass,
                     x, y, arm_x, arm_y, velocity, omega,
-                    history, normal_fields, tangential_fields, track_energy,
+                    history, previous_rows, normal_fields, tangential_fields, track_energy,
                     normal_code, normal_p0, normal_p1, tangential_code, tangential_p0, slip_from_elastic,
                     dt, increment_dt, max_overlap_fraction, force, moment):
     """:func:`contact_forces` on Numba's threads (``Simulation(threads=N)``), the same result bit for bit.
@@ -434,8 +458,7 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
     a shared per-contact function into a ``prange`` body.
     """
     n_contacts = rows.shape[0]
-    n_fields, n_candidates = history.shape
-    new_history = np.zeros((n_fields, n_candidates))
+    new_history = history  # updated in place, row by row (contact_forces)
     i_overlap = normal_fields + tangential_fields
     has_arms = arm_x.shape[0] > 0
     normal_force = np.empty(n_contacts)
@@ -449,6 +472,7 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
     ratio = np.empty(n_contacts)
     n_ledger = n_contacts if track_energy else 0
     shear_work = np.empty(n_ledger)
+    normal_work = np.empty(n_ledger)
     stored_normal = np.empty(n_ledger)
     stored_shear = np.empty(n_ledger)
     for k in prange(n_contacts):
@@ -480,7 +504,8 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
             v_x -= velocity[b, 0] - omega[b] * b_y
             v_y -= velocity[b, 1] + omega[b] * b_x
         # the batch of eqs 4-9 for this contact
-        overlap_increment = u - max(history[i_overlap, row], 0.0)
+        old_overlap = history[i_overlap, row]
+        overlap_increment = u - max(old_overlap, 0.0)
         normal_rate = -(v_x * n_x + v_y * n_y)
         shear_increment = (n_x * v_y - n_y * v_x) * increment_dt
         h_normal = history[0, row] if normal_fields else 0.0
@@ -494,6 +519,9 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
         f_s, h_tangential, stored_s = _tangential(tangential_code, tangential_p0, shear_increment, ks[row],
                                                   tan_friction[row], f_slip, h_tangential)
         ratio[k] = u / smaller_radius[row]
+        if track_energy:  # read before the row is overwritten
+            normal_work[k] = 0.5 * (history[i_overlap + 1, row] + f_n) * (signed_overlap[row] - old_overlap)
+            shear_work[k] = 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
         if normal_fields:
             new_history[0, row] = h_normal
         if normal_fields > 1:
@@ -502,7 +530,6 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
             new_history[normal_fields, row] = h_tangential
         new_history[i_overlap, row] = u
         if track_energy:
-            shear_work[k] = 0.5 * (history[i_overlap + 2, row] + f_s) * shear_increment
             new_history[i_overlap + 1, row] = f_n
             new_history[i_overlap + 2, row] = f_s
             new_history[i_overlap + 3, row] = stored_n
@@ -520,6 +547,7 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
         moment_a[k] = a_x * f_y - a_y * f_x
         moment_b[k] = b_y * f_x - b_x * f_y
     # reduce onto the bodies in contact order (Newton's third law for the second body), and the ledger
+    work_normal = 0.0
     work_shear = 0.0
     stored_normal_sum = 0.0
     stored_shear_sum = 0.0
@@ -540,18 +568,10 @@ def contact_forces_parallel(is_wall, rows, overlap, normal_x, normal_y, signed_o
             force[b, 1] -= force_y[k]
             moment[b] += moment_b[k]
         if track_energy:
+            work_normal += normal_work[k]
             work_shear -= shear_work[k]
             stored_normal_sum += stored_normal[k]
             stored_shear_sum += stored_shear[k]
-    work_normal = 0.0
-    if track_energy:
-        # normal work over every candidate that was or is in contact (opened contacts included)
-        for i in range(n_candidates):
-            old = history[i_overlap + 1, i]
-            new = new_history[i_overlap + 1, i]
-            if old != 0.0 or new != 0.0:
-                work_normal += 0.5 * (old + new) * (signed_overlap[i] - history[i_overlap, i])
-        for i in range(n_candidates):
-            new_history[i_overlap, i] = signed_overlap[i]
+    work_normal += _clear_opened(history, rows, previous_rows, signed_overlap, i_overlap, track_energy)
     return (new_history, normal_force, shear_force, point_x, point_y, work_normal, work_shear,
             stored_normal_sum, stored_shear_sum, worst)

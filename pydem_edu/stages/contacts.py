@@ -113,8 +113,12 @@ class ContactStage:
         self.keys, self.first, self.second = keys, first, second
 
     def rows_in_force(self) -> np.ndarray:
-        """Candidate rows of the contacts in force at the last step (keys are ascending)."""
-        return np.searchsorted(self.keys, self.active_keys)
+        """Candidate rows (ascending) of the contacts in force at the last evaluation that are still
+        candidates (a rebuild may have dropped some: their history went with them)."""
+        if not len(self.keys):
+            return np.zeros(0, dtype=np.int64)
+        rows = np.minimum(np.searchsorted(self.keys, self.active_keys), len(self.keys) - 1)
+        return rows[self.keys[rows] == self.active_keys]
 
     # ------------------------------------------------------------------ per kind
     def geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed_overlap: bool = False) -> ContactGeometry:
@@ -225,7 +229,8 @@ class ContactStage:
             self.is_wall, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y,
             _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
             bodies.velocity, bodies.angular_velocity,
-            self.history.values, len(model.normal.history_fields), len(model.tangential.history_fields),
+            self.history.values, self.rows_in_force(), len(model.normal.history_fields),
+            len(model.tangential.history_fields),
             self.track_energy, normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
             dt, increment_dt, self.max_overlap_fraction, force, moment)
         if worst >= 0:
