@@ -376,9 +376,10 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     top = scenario.corner_height + 2.0 * scenario.box_thickness
     profile.append(Segment((far, top), (far, 0.0), scenario.bed, side="right"))  # free side: x < far
     box = geometry.box_walls(scenario.bed)
-    # Verlet skin of one mean disc radius (the engine's default is 0.4): grains at 50 m/s cross
-    # 0.2 radii in a few steps, and the neighbour list would be rebuilt every ~10 steps (measured on
-    # quick model 3: 23 % less wall time with 1.0 than with 0.4; the results do not depend on it)
+    # Verlet skin of one mean disc radius (the engine's default since 2026-12-15; it was 0.4): grains
+    # at 50 m/s cross 0.2 radii in a few steps, and with 0.4 the neighbour list was rebuilt every
+    # ~10 steps (quick model 3: 23 % less wall time with 1.0 than with 0.4; the results do not
+    # depend on it)
     skin = 1.0 * float(np.mean(packing.scales)) * float(np.mean([r for _, _, r in packing.shape.discs]))
     sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
                      damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
