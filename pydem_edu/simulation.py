@@ -346,9 +346,10 @@ class Simulation:
             b.position, b.velocity, b.angle, b.angular_velocity, b.mass, b.inverse_mass, b.inverse_inertia,
             self._gravity_on_mobile, ~b.fixed, self.gravity, d.body, d.offset, direct, self._has_offsets,
             self._neighbours._reference, 0.5 * self.skin, chi, self.track_energy, self.max_overlap_fraction,
-            pairs.compiled_arrays(), pairs.history.values, pairs.law_parameters(self._law_codes["particle_model"]),
+            pairs.compiled_arrays(), pairs.history.values, pairs.rows_in_force(),
+            pairs.law_parameters(self._law_codes["particle_model"]),
             (*walls.compiled_arrays(), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
-            walls.law_parameters(self._law_codes["wall_model"]),
+            walls.rows_in_force(), walls.law_parameters(self._law_codes["wall_model"]),
             (w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner),
             ledger, stored, self.threads > 1)
         for status_set, stage, last in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last),
