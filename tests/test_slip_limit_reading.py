@@ -103,3 +103,13 @@ def test_a_scenario_file_chooses_the_reading(tmp_path):
     path.write_text('[scenario]\npreset = "model14"\nslip_limit_force = "elastik"\n')
     with pytest.raises(ValueError, match=r"elastic\.toml: slip_limit_force = 'elastik'; allowed: applied, elastic"):
         AvalancheScenario.from_toml(path)
+
+
+def test_a_chute_chooses_the_reading_too():
+    from pydem_edu.scenarios.chute import ChuteScenario
+
+    assert {m.slip_limit_force for m in ChuteScenario.from_preset("exp87").contact_models()} == {"applied"}
+    elastic = ChuteScenario.from_preset("exp97", slip_limit_force="elastic")
+    assert {m.slip_limit_force for m in elastic.contact_models()} == {"elastic"}
+    with pytest.raises(ValueError, match=r"slip_limit_force = 'plastic'; allowed: applied, elastic"):
+        ChuteScenario(slip_limit_force="plastic")

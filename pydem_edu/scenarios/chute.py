@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import numpy as np
 
 from contact_laws.coulomb import Coulomb
-from contact_laws.model import ContactModel
+from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.errors import UnknownNameError
@@ -98,7 +98,10 @@ class ChuteScenario:
 
     Material and contacts: ``material`` ("vestolen" or "glass"), ``particle_count`` (2-D particles,
     Table 5; divided by ``particle_scale``^2), ``phi_m``, ``delta``, ``CRd``, ``CRs`` (eq 9),
-    ``kn``, ``ks`` (particles), ``kn_bed``, ``ks_bed`` (lining), ``porosity`` (sum of disc areas)
+    ``slip_limit_force`` (which normal force bounds the Coulomb slip of eq 6: "applied", this
+    scenario's default until the chutes are re-run, or "elastic", PFC2D's K_n U_n as in the
+    section 3 scenarios; :class:`~contact_laws.model.ContactModel`), ``kn``, ``ks`` (particles),
+    ``kn_bed``, ``ks_bed`` (lining), ``porosity`` (sum of disc areas)
     and ``dispersity`` of the REDF packing, ``seed``.
     Chute: ``slope_deg`` incline, ``arc_radius`` of the curved part, ``gate_distance`` along the
     incline from the gate's foot to the start of the curved part, ``flat_length`` of the run-out
@@ -117,6 +120,7 @@ class ChuteScenario:
     delta: float = 19.0
     CRd: float = 0.61**2
     CRs: float = 0.61**2
+    slip_limit_force: str = "applied"
     kn: float = 1.0e6
     ks: float = 1.0e6
     kn_bed: float = 1.0e6
@@ -146,6 +150,8 @@ class ChuteScenario:
             require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
         for name in ("CRd", "CRs"):
             require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
+        if self.slip_limit_force not in SLIP_LIMIT_FORCES:
+            raise ValueError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
         for name in ("kn", "ks", "kn_bed", "ks_bed", "particle_scale", "arc_radius", "gate_distance", "flat_length",
                      "settle_speed", "max_settle_time", "rest_speed", "rest_window", "max_duration",
@@ -218,8 +224,9 @@ class ChuteScenario:
 
     def contact_models(self) -> tuple[ContactModel, ContactModel]:
         """(particle model with CRd, bed model with CRs): HystereticCR + Coulomb."""
-        return (ContactModel(make_law("hysteretic_cr", CR=self.CRd), Coulomb()),
-                ContactModel(make_law("hysteretic_cr", CR=self.CRs), Coulomb()))
+        slip = self.slip_limit_force
+        return (ContactModel(make_law("hysteretic_cr", CR=self.CRd), Coulomb(), slip_limit_force=slip),
+                ContactModel(make_law("hysteretic_cr", CR=self.CRs), Coulomb(), slip_limit_force=slip))
 
     def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Start of the curved part (tangent point), unit vector down the incline, unit normal out of it."""
