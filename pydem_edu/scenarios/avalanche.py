@@ -370,10 +370,12 @@ def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, li
     particle_model, wall_model = scenario.contact_models()
     bodies = packing.make_bodies(scenario.rock, bond=particle_model.bond)
     profile = geometry.profile(scenario.bed)
-    # a stop at the far end of the run-out, higher than anything can bounce (the release height):
-    # discs that roll or bounce for ever (CR = 1) stay in the domain
+    # a stop at the far end of the run-out: discs that roll or bounce for ever (CR = 1) stay in the
+    # domain.  Ten times the release height: with CR = 1 a grain can take energy from the others in
+    # collisions and then bounce on the flat without losing any; one (model 7, seed 2) bounced 445 m
+    # high, over a stop of the release height (399 m), and stopped the run at x = 2280 m
     far = scenario.flat_length
-    top = scenario.corner_height + 2.0 * scenario.box_thickness
+    top = 10.0 * (scenario.corner_height + 2.0 * scenario.box_thickness)
     profile.append(Segment((far, top), (far, 0.0), scenario.bed, side="right"))  # free side: x < far
     box = geometry.box_walls(scenario.bed)
     # Verlet skin of one mean disc radius (the engine's default since 2026-12-15; it was 0.4): grains
