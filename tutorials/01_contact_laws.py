@@ -142,7 +142,53 @@ figure.savefig(OUT / "01_contact_laws.png", dpi=110)
 print(f"figure: {OUT / '01_contact_laws.png'}")
 
 # %% [markdown]
-# **Try it**: change the impact speed or the stiffness: (V_f/V_i)² stays CR (eq 10 has neither).
-# Then add gravity (`gravity=(0, -9.81)`) to `force_overlap_loop` and drop the disc from 1 m: the
-# hysteretic laws now return a little less than CR, because gravity does work m g U_max on the way
-# in that the secant unloading does not give back (docs/concepts.md, "Restitution with gravity").
+# ## Exercises
+#
+# Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
+# given, and must still hold for yours. Answers, with the numbers we measured:
+# `tutorials/answers/01_contact_laws.md` (in the documentation site: Tutorials, Answers).
+#
+# **Exercise 1 — eq 10 has no speed in it.** Change `SPEEDS` (m/s; try 0.1 or 20) and `CR`. The
+# energy ratio of one impact stays CR. Why does the overlap at the turning point not matter?
+
+# %%
+SPEEDS, CR = (0.5, 2.0, 8.0), 0.3
+ratios = [normal_impact(HystereticCR(CR=CR), speed=speed).energy_ratio for speed in SPEEDS]
+print("(V_f/V_i)^2 at", SPEEDS, "m/s:", [f"{r:.5f}" for r in ratios])
+assert all(abs(r - CR) < 0.01 * CR for r in ratios), "eq 10: one impact returns CR at any speed"
+
+# %% [markdown]
+# **Exercise 2 — the time step of one impact.** `dt_safety` is the time step as a fraction of the
+# stability limit (0.1 by default). Make it coarser and finer and watch how fast each law's error
+# falls. The checkpoint: the hysteretic law's error at the finest step is below 0.1 % and smaller
+# than at the coarsest. Which law converges only to first order, and why (look at its first touch
+# in docs/concepts.md)?
+
+# %%
+STEPS = (0.4, 0.2, 0.1, 0.05)
+errors = {name: [abs(normal_impact(make(), dt_safety=f).energy_ratio - 0.3) / 0.3 for f in STEPS]
+          for name, make in (("HystereticCR", lambda: HystereticCR(CR=0.3)),
+                             ("WaltonBraun", lambda: WaltonBraun(CR=0.3)),
+                             ("LinearDashpot", lambda: LinearDashpot(e=0.3**0.5)))}
+for name, values in errors.items():
+    print(f"{name:14s} relative error at dt_safety {STEPS}: " + ", ".join(f"{100 * e:.3f} %" for e in values))
+finest, coarsest = errors["HystereticCR"][STEPS.index(min(STEPS))], errors["HystereticCR"][STEPS.index(max(STEPS))]
+assert finest < 1e-3 and finest < coarsest
+
+# %% [markdown]
+# **Exercise 3 — a bounce with gravity.** Drop the disc from 1 m onto the floor, with gravity, and
+# measure the rebound height over the drop height, h₁/h₀. With CR = 1 it is 1; with CR = 0.2 it is
+# a little *less* than 0.2. Change `CR` and the drop height `DROP`: by how much does h₁/h₀ fall below
+# CR, and does it depend on the drop height? (Hint: gravity works on the disc while it sinks into
+# the floor, and the secant unloading of eq 9 does not give that work back.)
+
+# %%
+CR, DROP = 0.2, 1.0
+model = ContactModel(HystereticCR(CR=CR), Frictionless())
+sim = Simulation([Disc(0.3, rock, position=(0.0, 0.3 + DROP))], [Segment((-5.0, 0.0), (5.0, 0.0), rock)],
+                 particle_model=model, wall_model=model)
+sim.run(until=lambda s: s.bodies.velocity[0, 1] > 0.0, check_every=1, max_duration=2.0)  # down, and back up
+sim.run(until=lambda s: s.bodies.velocity[0, 1] < 0.0, check_every=1, max_duration=2.0)  # to the top
+rebound = (sim.bodies.position[0, 1] - 0.3) / DROP
+print(f"h1/h0 = {rebound:.4f} for CR = {CR}")
+assert 0.85 * CR < rebound <= CR + 1e-3, "with gravity, a bounce returns a little less than CR"
