@@ -151,5 +151,58 @@ print(f"figure: {OUT / '02_bodies.png'}")
 # sliders). This is the paper's section 3.2 in miniature: the
 # more a particle can roll, the further the avalanche runs (A > B > C).
 #
-# **Try it**: lower δ until tan α > 3 tan δ: the disc now slips while it rolls. Raise δ above 30°:
-# the clump stops, the disc still rolls.
+# ## Exercises
+#
+# Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
+# given, and must still hold for yours. Answers, with the numbers we measured:
+# `tutorials/answers/02_bodies.md` (in the documentation site: Tutorials, Answers).
+#
+# **Exercise 1 — a disc that slips.** A disc rolls without slipping only while tan α ≤ 3 tan δ
+# (δ ≥ 10.9° on the 30° incline). Lower the bed friction `DELTA` below that: the contact point now
+# slides, friction is at its Coulomb limit, and the disc accelerates like a sliding body,
+# g(sin α − cos α tan δ), while it spins up. The checkpoint compares the measured acceleration
+# with the right closed form, whichever side of 10.9° you choose.
+
+# %%
+def on_incline(delta_deg: float) -> Segment:
+    """The same incline with the bed friction delta_deg [deg]."""
+    return Segment(tuple(-2.0 * down), tuple(40.0 * down), Material(kn=1.5e8, ks=1.5e8, friction_deg=delta_deg))
+
+
+def acceleration(shape: ParticleShape) -> float:
+    t, s, _ = slide_or_roll(shape)
+    late = t > 0.2 * duration
+    return 2.0 * np.polyfit(t[late], s[late], 2)[0]
+
+
+DELTA = 5.0
+incline = on_incline(DELTA)
+tan_delta = math.tan(math.radians(DELTA))
+slips = math.tan(alpha) > 3.0 * tan_delta
+expected = g * (math.sin(alpha) - math.cos(alpha) * tan_delta) if slips else 2.0 / 3.0 * g * math.sin(alpha)
+measured = acceleration(SHAPES["A (disc)"])
+print(f"delta = {DELTA} deg: the disc {'slips' if slips else 'rolls'}; a = {measured:.3f} m/s^2 "
+      f"(closed form {expected:.3f})")
+assert abs(measured - expected) < 0.03 * expected
+
+# %% [markdown]
+# **Exercise 2 — a clump that stays.** Raise the friction to the incline's angle or above: the
+# clump cannot slide (tan α ≤ tan φ) and stays where it was put, while the disc still rolls at
+# (2/3) g sin α, whatever the friction. Mind eq 3: a contact takes the *smaller* of the two
+# friction angles, the particle's φm and the bed's δ, so raising δ alone changes nothing while the
+# particles keep φm = 25° (try it: set `PHI_M = 25.0` and the clump slides at 0.94 m/s² again, 0.17 m
+# in 0.6 s). The checkpoint: the clump stays within 2 cm of where it was put (it rocks a little on
+# its two discs after it is set down), the disc's acceleration is within 3 % of the rolling one.
+# What would the pair of unequal discs do (try it)?
+
+# %%
+PHI_M = DELTA = 35.0
+rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=PHI_M)
+incline = on_incline(DELTA)
+_, travelled, _ = slide_or_roll(SHAPES["B (clump)"])
+rolling = acceleration(SHAPES["A (disc)"])
+print(f"phi_m = delta = {DELTA} deg: the clump moved at most {1e3 * np.abs(travelled).max():.2f} mm in {duration} s; "
+      f"the disc accelerates at {rolling:.3f} m/s^2 ((2/3) g sin alpha = {theory['roll']:.3f})")
+assert np.abs(travelled).max() < 0.02 and abs(rolling - theory["roll"]) < 0.03 * theory["roll"]
+incline = on_incline(delta)  # the tutorial's incline and particles again
+rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=25.0)
