@@ -176,6 +176,57 @@ figure.savefig(OUT / "06_damping_against_restitution.png", dpi=110)
 print(f"figure: {OUT / '06_damping_against_restitution.png'}")
 
 # %% [markdown]
+# ## Exercises
+#
+# Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
+# given, and must still hold for yours. Answers, with the numbers we measured:
+# `tutorials/answers/06_damping_against_restitution.md` (in the documentation site: Tutorials,
+# Answers).
+#
+# **Exercise 1 — eq 7 depends on the axes.** Throw a disc horizontally at 5 m/s under gravity with
+# χ = `CHI`, once in the usual axes and once with the whole problem (gravity and the throw) turned by
+# `TURN` degrees; turn the second trajectory back and compare. A physical law gives the same path;
+# local damping, applied per component, does not, except when the turn is a multiple of 90°. The
+# checkpoint: the two paths part by more than 1 cm after 1 s at 45°, and coincide at 0° and 90°.
+
+# %%
+CHI, SPEED = 0.3, 5.0
+
+
+def thrown(turn_deg: float) -> np.ndarray:
+    """The disc's position after 1 s, thrown at SPEED along x' under gravity along -y' (axes turned by turn_deg),
+    given back in the unturned axes [m]."""
+    # rounded, so that a quarter turn is exact (cos 90 deg = 6e-17 in floating point would give the
+    # throw a tiny x velocity, whose sign eq 7 then damps from the first step)
+    c, s = round(np.cos(np.radians(turn_deg)), 12), round(np.sin(np.radians(turn_deg)), 12)
+    turn = np.array([[c, -s], [s, c]])
+    throw, gravity = turn @ np.array([SPEED, 0.0]), turn @ np.array([0.0, -9.81])
+    sim = Simulation([Disc(0.3, rock, velocity=tuple(throw))], [], gravity=tuple(gravity),
+                     damping=CundallLocalDamping(CHI))
+    sim.run(duration=1.0)
+    return turn.T @ sim.bodies.position[0]
+
+
+for TURN in (0.0, 45.0, 90.0):
+    print(f"turned by {TURN:4.0f} deg: the disc ends at {np.round(thrown(TURN), 4)} m (unturned axes)")
+apart = {turn: float(np.hypot(*(thrown(turn) - thrown(0.0)))) for turn in (45.0, 90.0)}
+print(f"distance from the unturned path after 1 s: {apart[45.0]:.4f} m at 45 deg, {apart[90.0]:.2e} m at 90 deg")
+assert apart[45.0] > 0.01 and apart[90.0] < 1e-9
+
+# %% [markdown]
+# **Exercise 2 — which χ gives one bounce's CR?** Without gravity, local damping turns an elastic
+# impact into one with (V_f/V_i)² = (1 − χ)/(1 + χ). Invert it: the χ that gives the CR = 0.2 of
+# the paper's models 13-15, and check it with `normal_impact`. The checkpoint: the measured ratio is
+# within 1 % of CR.
+
+# %%
+CR = 0.2
+chi_for_cr = (1.0 - CR) / (1.0 + CR)
+ratio = normal_impact(LinearElastic(), damping=CundallLocalDamping(chi_for_cr)).energy_ratio
+print(f"chi = (1 - CR)/(1 + CR) = {chi_for_cr:.4f}: one elastic impact returns (V_f/V_i)^2 = {ratio:.4f} (CR = {CR})")
+assert abs(ratio - CR) < 0.01 * CR
+
+# %% [markdown]
 # **Try it**: run the full version (`PYDEM_EDU_FULL=1`), or put damping on *and* restitution, or
 # set χ to the 0.7 that `AvalancheScenario` uses only while settling the mass in its box, before the
 # release.
