@@ -129,6 +129,40 @@ print(f"figure: {OUT / '07_repose_against_friction.png'}")
 # version's 200-particle heaps are noisier and level off lower, at about 23–26°.
 
 # %% [markdown]
+# ## Exercises
+#
+# Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
+# given, and must still hold for yours. Answers, with the numbers we measured:
+# `tutorials/answers/07_angle_of_repose.md` (in the documentation site: Tutorials, Answers).
+#
+# **Exercise 1 — the damping while the heap forms.** The paper does not say how its heaps were
+# made; PFC2D's default local damping for quasi-static problems is χ = 0.7. Pour the glass heap with
+# Cundall damping `POUR_CHI` (the scenario's `pour_damping`) and without. The checkpoint: the damped
+# heap stands at least 10° steeper. What does that say about a calibration of φm made on a heap
+# whose making is not described?
+
+# %%
+POUR_CHI = 0.3
+heaps = {chi: repose_study(ReposeScenario(material="glass", pour_damping=chi, **(QUICK_HEAP if QUICK else {})),
+                           seeds=seeds)["mean_deg"] for chi in (0.0, POUR_CHI)}
+print("glass heap: " + ", ".join(f"pour damping {chi:g}: {angle:.1f} deg" for chi, angle in heaps.items()))
+assert heaps[POUR_CHI] > heaps[0.0] + 10.0
+
+# %% [markdown]
+# **Exercise 2 — the roughness of the base.** The heap stands on fixed discs of the material's own
+# radius ("a horizontal plane covered with fixed particles", the paper says, without their size).
+# Make them smaller (`base_disc_factor`, e.g. 0.3: a smoother base) and pour again, without damping.
+# The checkpoint: the heap on the smoother base is flatter (the grains at its foot find fewer
+# hollows to stop in). Then try a base of discs twice the size.
+
+# %%
+BASE = 0.3
+smooth = repose_study(ReposeScenario(material="glass", base_disc_factor=BASE, **(QUICK_HEAP if QUICK else {})),
+                      seeds=seeds)["mean_deg"]
+print(f"glass heap on base discs {BASE:g} x the particle radius: {smooth:.1f} deg (usual base: {heaps[0.0]:.1f} deg)")
+assert smooth < heaps[0.0]
+
+# %% [markdown]
 # ## Calibration
 #
 # `calibrate_friction` bisects φm until the mean angle is within 0.5° of the target. It first runs
