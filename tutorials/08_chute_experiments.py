@@ -53,7 +53,7 @@ from pathlib import Path
 
 from pydem_edu.plot.section4 import edges_comparison
 from pydem_edu.runs.chute import run_chute
-from pydem_edu.scenarios.chute import ChuteScenario
+from pydem_edu.scenarios.chute import LAB_MATERIALS, ChuteScenario
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
 OUT = Path(os.environ.get("PYDEM_EDU_TUTORIAL_OUT", "tutorial_output"))
@@ -101,3 +101,30 @@ ax.set_title("Leading and trailing edges, ours only (drawn as the paper's Figure
 ax.legend(fontsize=8, ncol=2)
 figure.savefig(OUT / "08_edges.png", dpi=110)
 print(f"figure: {OUT / '08_edges.png'} (and 08_exp*/chute.png, edges.png)")
+
+# %% [markdown]
+# ## Exercises
+#
+# Answers, with the numbers we worked out: `tutorials/answers/08_chute_experiments.md` (in the
+# documentation site: Tutorials, Answers).
+#
+# **Exercise 1 — is air negligible?** The model has no air. Estimate the drag on one bead at the
+# chute's speeds, as a sphere of the material's radius and density with the drag coefficient of a
+# sphere (C_d ≈ 0.47 at Reynolds numbers of a few hundred), against its weight:
+# F_d / W = 3 ρ_air C_d v² / (8 ρ r g), and the terminal speed v_t = √(8 ρ r g / (3 ρ_air C_d)).
+# Take v from the drop of the gate to the run-out (about `DROP` m). The checkpoint: drag is more
+# than 1 % of the weight for both materials, and more for the lighter vestolen. Which of the
+# paper's comparisons (timings, run-out) would air change first?
+
+# %%
+AIR_DENSITY, DRAG_COEFFICIENT, G, DROP = 1.2, 0.47, 9.81, 0.65  # kg/m^3, -, m/s^2, m
+speed = (2.0 * G * DROP) ** 0.5
+drag_over_weight, terminal = {}, {}
+for name in ("vestolen", "glass"):
+    material = LAB_MATERIALS[name]
+    radius = max(r for _, _, r in material.shape.discs)
+    drag_over_weight[name] = 3.0 * AIR_DENSITY * DRAG_COEFFICIENT * speed**2 / (8.0 * material.density * radius * G)
+    terminal[name] = (8.0 * material.density * radius * G / (3.0 * AIR_DENSITY * DRAG_COEFFICIENT)) ** 0.5
+    print(f"{name:8s} at {speed:.2f} m/s: drag / weight = {drag_over_weight[name]:.3f}, terminal speed "
+          f"{terminal[name]:.1f} m/s")
+assert 0.01 < drag_over_weight["glass"] < drag_over_weight["vestolen"]
