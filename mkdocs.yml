@@ -41,6 +41,7 @@ nav:
   - Performance: performance.md
   - Results:
       - Table 2: results/table2.md
+      - Table 2 as an ensemble (five packings): results/table2_ensemble.md
       - Table 2 (quick version): results/quick/table2.md
       - Section 4: results/section4.md
       - The tutorials' full versions: results/tutorials.md
@@ -54,4 +55,9 @@ nav:
       - 7 Angle of repose: tutorials/07_angle_of_repose.py
       - 8 Chute experiments: tutorials/08_chute_experiments.py
       - 9 Your own contact law: tutorials/09_your_own_contact_law.py
+      - "Answers: tutorial 1": tutorials/answers/01_contact_laws.md
+      - "Answers: tutorial 2": tutorials/answers/02_bodies.md
+      - "Answers: tutorial 6": tutorials/answers/06_damping_against_restitution.md
+      - "Answers: tutorial 7": tutorials/answers/07_angle_of_repose.md
+      - "Answers: tutorial 8": tutorials/answers/08_chute_experiments.md
   - API reference: api.md
