@@ -60,4 +60,5 @@ nav:
       - "Answers: tutorial 6": tutorials/answers/06_damping_against_restitution.md
       - "Answers: tutorial 7": tutorials/answers/07_angle_of_repose.md
       - "Answers: tutorial 8": tutorials/answers/08_chute_experiments.md
+      - "Answers: tutorial 9": tutorials/answers/09_your_own_contact_law.md
   - API reference: api.md

@@ -52,8 +52,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import contact_laws
-from contact_laws import ContactModel, Coulomb, HystereticCR
+from contact_laws import ContactModel, Coulomb, HystereticCR, LinearElastic
 from contact_laws.testing import check_contact_law
+from pydem_edu.measure.impacts import normal_impact
 from pydem_edu.scenarios import follow_to_rest, small_avalanche
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
@@ -202,3 +203,27 @@ right.set_title("The small avalanche with each")
 right.legend(fontsize=8)
 figure.savefig(OUT / "09_your_own_contact_law.png", dpi=110)
 print(f"figure: {OUT / '09_your_own_contact_law.png'}")
+
+# %% [markdown]
+# ## Exercises
+#
+# Answers, with the numbers we measured: `tutorials/answers/09_your_own_contact_law.md` (in the
+# documentation site: Tutorials, Answers).
+#
+# **Exercise 1 — the contact time of a 3/2 law.** A linear spring's impact lasts π √(m/K_n) at any
+# speed. For F ∝ U^(3/2) the contact is stiffer the deeper it goes, so a faster impact is shorter:
+# Hertz's theory gives a duration ∝ V^(−1/5). Measure the duration of one impact (`normal_impact`,
+# its `duration`) at the speeds `SPEEDS` for your law and for `LinearElastic`, and fit the slope of
+# log(duration) against log(speed). The checkpoint: −0.2 ± 0.02 for the 3/2 law, 0 ± 0.01 for the
+# linear one. Then change the exponent in `stiffening.py` (to 2, say) and predict the slope first.
+
+# %%
+SPEEDS = (0.5, 2.0, 8.0)
+slopes = {}
+for name, make in (("StiffeningSpring", lambda: StiffeningSpring(reference_overlap=1e-3)),
+                   ("LinearElastic", LinearElastic)):
+    durations = [normal_impact(make(), speed=v).duration for v in SPEEDS]
+    slopes[name] = float(np.polyfit(np.log(SPEEDS), np.log(durations), 1)[0])
+    print(f"{name:16s} contact durations {[f'{1e3 * d:.3f} ms' for d in durations]} at {SPEEDS} m/s: "
+          f"slope {slopes[name]:+.3f}")
+assert abs(slopes["StiffeningSpring"] + 0.2) < 0.02 and abs(slopes["LinearElastic"]) < 0.01
