@@ -315,7 +315,7 @@ class Simulation:
         """Up to ``max_steps`` steps in one compiled call, rebuilding the Verlet list as needed; returns the steps done."""
         done_total = 0
         while done_total < max_steps:
-            if self._neighbours._reference is None or self._neighbours._reference.shape[0] != len(self.discs):
+            if not self._neighbours.is_built_for(len(self.discs)):
                 self._rebuild(self._disc_positions())
             done, status = self._run_compiled_steps(max_steps - done_total)
             done_total += done
@@ -345,7 +345,7 @@ class Simulation:
             max_steps, self.dt, self._increment_dt,
             b.position, b.velocity, b.angle, b.angular_velocity, b.mass, b.inverse_mass, b.inverse_inertia,
             self._gravity_on_mobile, ~b.fixed, self.gravity, d.body, d.offset, direct, self._has_offsets,
-            self._neighbours._reference, 0.5 * self.skin, chi, self.track_energy, self.max_overlap_fraction,
+            self._neighbours.reference, 0.5 * self.skin, chi, self.track_energy, self.max_overlap_fraction,
             pairs.compiled_arrays(), pairs.history.values, pairs.rows_in_force(),
             pairs.law_parameters(self._law_codes["particle_model"]),
             (*walls.compiled_arrays(), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
@@ -362,7 +362,7 @@ class Simulation:
         pairs.history.values, walls.history.values = pair_history, wall_history
         for stage, last in ((pairs, pair_last), (walls, wall_last)):
             rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y = last[:8]
-            stage._keep_last(rows, overlap, normal_force, shear_force, n_x, n_y, point_x, point_y,
+            stage.record_in_force(rows, overlap, normal_force, shear_force, n_x, n_y, point_x, point_y,
                              last[8] if len(last) > 8 else None)
         for _ in range(done):  # the same floating-point sum as one step at a time
             self.time += self.dt
@@ -498,7 +498,7 @@ class Simulation:
         largest = float(self.discs.radius.max())
         walls = self._wall_arrays
         if any(np.any(kind.array_too_tight(walls, rows, largest) != kind.array_too_tight(walls, rows, largest / factor))
-               for kind, rows in walls._kinds(np.arange(len(walls)))):
+               for kind, rows in walls.kinds(np.arange(len(walls)))):
             # a wall is too tight for the new largest disc and was not for the old (an arc): links may change
             walls = WallArrays.from_walls(self.walls, smallest_linked_arc=largest)
             if not np.array_equal(walls.surface, self._wall_arrays.surface):

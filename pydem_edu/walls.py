@@ -459,7 +459,7 @@ class WallArrays:
         return int(self.surface.max()) + 1 if len(self) else 0
 
     # ------------------------------------------------------------------ joints
-    def _kinds(self, wall: np.ndarray):
+    def kinds(self, wall: np.ndarray):
         """(kind of wall, positions in ``wall``) for each kind of wall among the rows ``wall``."""
         codes = self.kind[wall]
         for code in np.unique(codes):
@@ -469,7 +469,7 @@ class WallArrays:
         """(n, 2, 2): the start and end point [m] of every wall."""
         ends = np.zeros((len(self), 2, 2))
         every = np.arange(len(self))
-        for kind, rows in self._kinds(every):
+        for kind, rows in self.kinds(every):
             ends[rows] = kind.array_end_points(self, rows)
         return ends
 
@@ -477,7 +477,7 @@ class WallArrays:
         """(n, 2, 2): the unit tangent at the start and at the end of every wall, walking start -> end."""
         tangents = np.zeros((len(self), 2, 2))
         every = np.arange(len(self))
-        for kind, rows in self._kinds(every):
+        for kind, rows in self.kinds(every):
             tangents[rows] = kind.array_end_tangents(self, rows)
         return tangents
 
@@ -530,7 +530,7 @@ class WallArrays:
         # one contact per surface holds while a disc cannot touch two of its parts at once: no arc
         # whose concave side is free and tighter than the largest disc
         tight = np.zeros(n, dtype=bool)
-        for kind, rows in self._kinds(np.arange(n)):
+        for kind, rows in self.kinds(np.arange(n)):
             tight[rows] = kind.array_too_tight(self, rows, smallest_linked_arc)
         link = same & (smooth | convex) & ~tight[wall_a] & ~tight[wall_b]
         parent = np.arange(n)
@@ -552,7 +552,7 @@ class WallArrays:
         """Signed distance [m] of each point from the supporting line (segment) or circle (arc) of a
         one-sided ``wall``, > 0 on its free side (0 for a two-sided wall)."""
         signed = np.zeros(len(wall))
-        for kind, rows in self._kinds(wall):
+        for kind, rows in self.kinds(wall):
             signed[rows] = kind.array_signed_side(self, points[rows], wall[rows])
         return signed
 
@@ -560,7 +560,7 @@ class WallArrays:
         """True where a point lies beyond end ``end`` (0 start, 1 end) of ``wall``: past the segment's
         end along its direction, or outside the arc's angular span on that end's side."""
         beyond = np.zeros(len(wall), dtype=bool)
-        for kind, rows in self._kinds(wall):
+        for kind, rows in self.kinds(wall):
             beyond[rows] = kind.array_beyond_end(self, points[rows], wall[rows], end[rows])
         return beyond
 
@@ -598,7 +598,7 @@ class WallArrays:
         distance = np.full(len(wall), np.inf)
         capped = np.full(len(wall), np.inf)
         normal = np.zeros((len(wall), 2))
-        for kind, rows in self._kinds(wall):
+        for kind, rows in self.kinds(wall):
             distance[rows], normal[rows], capped[rows] = kind.array_distance_and_gap(self, points[rows], wall[rows],
                                                                                       open_ends)
         return distance, normal, capped

@@ -53,9 +53,18 @@ class NeighbourList:
         self.rebuilds = 0
         self._reference: np.ndarray | None = None
 
+    @property
+    def reference(self) -> np.ndarray | None:
+        """The disc positions (n, 2) [m] of the last build, or None (none yet, or invalidated)."""
+        return self._reference
+
+    def is_built_for(self, n_discs: int) -> bool:
+        """True if the list was built, and not invalidated since, for ``n_discs`` discs."""
+        return self._reference is not None and self._reference.shape[0] == n_discs
+
     def needs_rebuild(self, x: np.ndarray, y: np.ndarray) -> bool:
         """True if a disc (centres x, y [m]) moved more than skin/2 since the last build (or none was built)."""
-        if self._reference is None or self._reference.shape[0] != x.shape[0]:
+        if not self.is_built_for(x.shape[0]):
             return True
         if self.search == "cells":
             return bool(cell_list.moved_more_than(x, y, self._reference, 0.5 * self.skin))

@@ -183,7 +183,7 @@ class ContactStage:
             # keep the gap (< 0) of every candidate: the ledger's work in the step a contact
             # closes then uses the true displacement
             history.set("overlap", g.signed_overlap)
-        self._keep_last(rows, overlap, normal_force, shear_force, n_x, n_y,
+        self.record_in_force(rows, overlap, normal_force, shear_force, n_x, n_y,
                         x[first] + a_x - (arm_x[first] if arm_x is not None else 0.0),
                         y[first] + a_y - (arm_y[first] if arm_y is not None else 0.0), g.wall)
 
@@ -239,7 +239,7 @@ class ContactStage:
         if self.track_energy:
             ledger.book_contacts(work_n, work_s, self.stored, (stored_n, stored_s))
             self.stored = (stored_n, stored_s)
-        self._keep_last(rows, overlap, normal_force, shear_force, n_x, n_y, point_x, point_y, wall)
+        self.record_in_force(rows, overlap, normal_force, shear_force, n_x, n_y, point_x, point_y, wall)
 
     def compiled_arrays(self) -> tuple:
         """The per-candidate arrays the compiled loop reads, in its order."""
@@ -253,7 +253,7 @@ class ContactStage:
         return (normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
                 len(model.normal.history_fields), len(model.tangential.history_fields))
 
-    def _keep_last(self, rows: np.ndarray, overlap: np.ndarray, normal_force: np.ndarray, shear_force: np.ndarray,
+    def record_in_force(self, rows: np.ndarray, overlap: np.ndarray, normal_force: np.ndarray, shear_force: np.ndarray,
                    n_x: np.ndarray, n_y: np.ndarray, point_x: np.ndarray, point_y: np.ndarray,
                    wall: np.ndarray | None) -> None:
         """Record the contacts in force (``Simulation.contacts``)."""
