@@ -222,7 +222,12 @@ def require_in_range(
     high_inclusive: bool = True,
     unit: str = "",
 ) -> float:
-    """Return ``float(value)`` or raise ValueError naming the parameter, value and range."""
+    """Return ``float(value)`` if it lies in the range from ``low`` to ``high`` (in ``unit``), else raise
+    :class:`~pydem_edu.errors.InputError` (a ValueError) naming the parameter, the value and the range.
+
+    Not finite (NaN, +-inf) is out of range, except +inf when ``high`` is +inf and inclusive.
+    A value that is not a number at all is a TypeError.
+    """
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -230,8 +235,12 @@ def require_in_range(
     ok_low = x >= low if low_inclusive else x > low
     ok_high = x <= high if high_inclusive else x < high
     if not (np.isfinite(x) or (x == np.inf and high == np.inf and high_inclusive)) or not (ok_low and ok_high):
+        # imported here, not at the top: pydem_edu imports contact_laws, so the other way round at
+        # import time would be a circular import (this loads pydem_edu, if needed, only on a refusal)
+        from pydem_edu.errors import InputError
+
         lo = "[" if low_inclusive else "("
         hi = "]" if high_inclusive else ")"
         u = f" {unit}" if unit else ""
-        raise ValueError(f"{name} = {value!r}{u} is outside the allowed range {lo}{low:g}, {high:g}{hi}{u}")
+        raise InputError(f"{name} = {value!r}{u} is outside the allowed range {lo}{low:g}, {high:g}{hi}{u}")
     return x

@@ -56,7 +56,9 @@ class ContactModel:
         if not isinstance(bond, Bond):
             raise TypeError(f"bond must be a Bond, got {bond!r}")
         if slip_limit_force not in SLIP_LIMIT_FORCES:
-            raise ValueError(f"slip_limit_force = {slip_limit_force!r}; allowed: {', '.join(map(repr, SLIP_LIMIT_FORCES))}")
+            from pydem_edu.errors import InputError  # here, not at the top: see contact_laws.base.require_in_range
+
+            raise InputError(f"slip_limit_force = {slip_limit_force!r}; allowed: {', '.join(map(repr, SLIP_LIMIT_FORCES))}")
         self.normal = normal
         self.tangential = tangential
         self.bond = bond

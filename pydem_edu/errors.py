@@ -1,4 +1,18 @@
-"""Exceptions raised by pydem-edu (all subclasses of :class:`PydemError`)."""
+"""Exceptions raised by pydem-edu (all subclasses of :class:`PydemError`).
+
+Which is which::
+
+    PydemError
+    +-- InputError (a ValueError)       a parameter, an option or a file's value is not allowed
+    |   +-- InputFileError              a file given as input cannot be used at all
+    |   +-- PreflightError              the parameters together would not give a meaningful run
+    +-- UnknownNameError (a KeyError)   a name that is not one of the valid ones
+    +-- SimulationError (RuntimeError)  a run that became non-physical
+
+The first three and UnknownNameError are the user's to fix (the command line prints them as one
+line); a SimulationError is a run that failed.  A plain ValueError, KeyError or TypeError raised
+inside pydem-edu is none of these: it is a bug, and the command line shows its traceback.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +21,25 @@ class PydemError(Exception):
     """Base of every pydem-edu error."""
 
 
-class PreflightError(PydemError, ValueError):
-    """The set-up would not give a meaningful simulation (checked before the first step)."""
+class InputError(PydemError, ValueError):
+    """A parameter or argument outside its allowed range or choices; the message names it, its value
+    and what is allowed (``phi_m = 95.0 deg is outside the allowed range [0, 90) deg``).
+
+    A ValueError, so code that catches ValueError (and ``pytest.raises(ValueError)``) keeps working;
+    unlike a bare ValueError it says that the *input* is wrong, not the code.
+    """
 
 
-class InputFileError(PydemError, ValueError):
-    """A file given as input cannot be used: it is a directory, unreadable, or not valid TOML / JSON /
-    SQLite / a checkpoint.  The message names the file (and the line, for a syntax error)."""
+class InputFileError(InputError):
+    """A file given as input cannot be used: it is a directory, unreadable, not valid TOML / JSON /
+    SQLite / a checkpoint, or holds nothing the command can use (a sweep index with no run).  The
+    message names the file (and the line, for a syntax error)."""
+
+
+class PreflightError(InputError):
+    """The set-up would not give a meaningful simulation (checked before the first step): each value
+    may be in its range, but together they are not (a time step above the stability limit, a
+    stiffness too low for the grains' weight).  The message names the values and the limit."""
 
 
 class UnknownNameError(PydemError, KeyError):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from pydem_edu.errors import InputError
 from pydem_edu.validation import require_in_range, require_positive
 
 
@@ -48,5 +49,5 @@ class Material:
 
     def require_density(self, owner: str) -> float:
         if self.density is None:
-            raise ValueError(f"{owner} needs a Material with a density [kg/m^3]; got density=None")
+            raise InputError(f"{owner} needs a Material with a density [kg/m^3]; got density=None")
         return self.density

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pydem_edu.errors import InputError
+
 if TYPE_CHECKING:  # pragma: no cover
     from pydem_edu.simulation import Simulation
 
@@ -27,7 +29,7 @@ class Recorder:
 
     def __init__(self, every: int = 1, **quantities: Callable[[Simulation], Any]) -> None:
         if int(every) < 1:
-            raise ValueError(f"every = {every!r} must be an integer >= 1 (steps between samples)")
+            raise InputError(f"every = {every!r} must be an integer >= 1 (steps between samples)")
         self.every = int(every)
         self.quantities = {"time": lambda s: s.time, "step": lambda s: s.step_count, **quantities}
         self.data: dict[str, list[Any]] = {name: [] for name in self.quantities}

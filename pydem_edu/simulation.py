@@ -33,7 +33,7 @@ from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
 from pydem_edu.damping import CundallLocalDamping, Damping, NoDamping
 from pydem_edu.energy import EnergyLedger
-from pydem_edu.errors import PreflightError
+from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.integrators import Integrator, Leapfrog
 from pydem_edu.progress import ProgressBar
 from pydem_edu.recorders import Recorder
@@ -141,7 +141,7 @@ class Simulation:
     ) -> None:
         bodies = list(bodies)
         if not bodies:
-            raise ValueError("bodies must contain at least one Body")
+            raise InputError("bodies must contain at least one Body")
         for k, body in enumerate(bodies):
             if not isinstance(body, Body):
                 raise TypeError(f"bodies[{k}] must be a Disc, Clump or Cluster, got {body!r}")
@@ -418,7 +418,7 @@ class Simulation:
         ``progress=True`` prints a bar with simulated time and ETA to stderr.
         """
         if duration is None and steps is None and until is None:
-            raise ValueError("run needs duration [s], steps, or until=callable")
+            raise InputError("run needs duration [s], steps, or until=callable")
         target_steps = None
         if duration is not None:
             target_steps = round(require_positive("duration", duration, "s") / self.dt)
@@ -598,7 +598,7 @@ class Simulation:
             if np.any(ratio > tolerance):
                 k = int(np.argmax(ratio))
                 row = g.rows[k]
-                raise ValueError(
+                raise InputError(
                     f"bodies start overlapping: body {int(stage.body_first[row])} and {stage.describe_other(row, k, g)} "
                     f"overlap by {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the smaller radius (allowed: "
                     f"initial_overlap_tolerance = {tolerance:g}); {int(np.sum(ratio > tolerance))} such pair(s)"
@@ -610,20 +610,20 @@ class Simulation:
 
         available = numba.config.NUMBA_NUM_THREADS
         if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= available:
-            raise ValueError(f"threads = {threads!r} must be an integer from 1 to {available} (NUMBA_NUM_THREADS)")
+            raise InputError(f"threads = {threads!r} must be an integer from 1 to {available} (NUMBA_NUM_THREADS)")
         if threads > 1 and self.kernel != "compiled":
-            raise ValueError(f"threads = {threads} needs the compiled kernel (kernel = {self.kernel!r} was chosen)")
+            raise InputError(f"threads = {threads} needs the compiled kernel (kernel = {self.kernel!r} was chosen)")
         return threads
 
     def _choose_kernel(self, kernel: str) -> str:
         if kernel not in ("auto", "numpy", "compiled"):
-            raise ValueError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
+            raise InputError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
         if kernel == "numpy":
             return "numpy"
         foreign = [w for w in self.walls if w.kind not in _compiled.WALL_KIND_CODES]
         if foreign:  # a wall kind of the user's own: its geometry has no compiled twin
             if kernel == "compiled":
-                raise ValueError(f"kernel='compiled': wall {foreign[0]!r} is of a kind without a compiled twin "
+                raise InputError(f"kernel='compiled': wall {foreign[0]!r} is of a kind without a compiled twin "
                                  f"(the compiled narrow phase knows Segment and Arc); use kernel='numpy' or 'auto'")
             return "numpy"
         codes = {}
@@ -632,7 +632,7 @@ class Simulation:
             if codes[name] is None and kernel == "compiled":
                 stale = stale_twin_reason(model.normal) or stale_twin_reason(model.tangential)
                 why = stale if stale else "scalar_twin() returns None"
-                raise ValueError(
+                raise InputError(
                     f"kernel='compiled': {name} = {model!r} has a law without a compiled twin "
                     f"({why}); use kernel='numpy' or 'auto'")
         if any(c is None for c in codes.values()):

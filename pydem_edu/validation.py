@@ -1,4 +1,9 @@
-"""Parameter checks shared by the engine: each error names the parameter, the value and the range."""
+"""Parameter checks shared by the engine: each error names the parameter, the value and the range.
+
+Every refusal is an :class:`~pydem_edu.errors.InputError` (a ValueError): the value came from the
+user (a scenario field, a command-line option, an argument), so the command line prints it as one
+line instead of a traceback.  :func:`require_in_range` is :mod:`contact_laws`' own (the laws use it).
+"""
 
 from __future__ import annotations
 
@@ -7,25 +12,29 @@ from collections.abc import Sequence
 import numpy as np
 
 from contact_laws.base import require_in_range
+from pydem_edu.errors import InputError
 
 __all__ = ["require_count", "require_in_range", "require_positive", "require_vector"]
 
 
 def require_positive(name: str, value: float, unit: str = "") -> float:
-    """``float(value)`` if finite and > 0, else ValueError naming the parameter and the range."""
+    """``float(value)`` if finite and > 0 (in ``unit``), else InputError naming the parameter and the range."""
     return require_in_range(name, value, 0.0, np.inf, low_inclusive=False, high_inclusive=False, unit=unit)
 
 
 def require_count(name: str, value: object, minimum: int = 1) -> int:
-    """``value`` if it is an integer >= ``minimum`` (a number of workers, seeds, steps), else ValueError naming it."""
+    """``value`` if it is an integer >= ``minimum`` (a number of workers, seeds, steps), else InputError naming it."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} = {value!r} must be an integer >= {minimum}")
+        raise InputError(f"{name} = {value!r} must be an integer >= {minimum}")
     return int(value)
 
 
 def require_vector(name: str, value: Sequence[float] | np.ndarray, size: int = 2) -> np.ndarray:
-    """A finite float vector of length ``size``, else ValueError naming the parameter."""
-    array = np.asarray(value, dtype=float)
+    """A finite float vector of length ``size`` (e.g. gravity [m/s^2]), else InputError naming the parameter."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # not numbers (or a ragged list): the same refusal, not NumPy's message
+        raise InputError(f"{name} must be {size} finite numbers, got {value!r}") from None
     if array.shape != (size,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
+        raise InputError(f"{name} must be {size} finite numbers, got {value!r}")
     return array

@@ -22,6 +22,7 @@ from typing import ClassVar
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
 from pydem_edu.validation import require_in_range, require_positive, require_vector
 
@@ -46,7 +47,7 @@ class Wall(ABC):
         if not isinstance(material, Material):
             raise TypeError(f"material must be a pydem_edu.Material, got {material!r}")
         if side not in self.SIDES:
-            raise ValueError(f"{type(self).__name__} side = {side!r}; allowed: {', '.join(self.SIDES)}")
+            raise InputError(f"{type(self).__name__} side = {side!r}; allowed: {', '.join(self.SIDES)}")
         self.material = material
         self.end_caps = (bool(end_caps[0]), bool(end_caps[1]))
         self.side = side
@@ -117,7 +118,7 @@ class Segment(Wall):
         self.start = require_vector("start", start)
         self.end = require_vector("end", end)
         if np.allclose(self.start, self.end):
-            raise ValueError(f"Segment start and end coincide ({start!r}); a wall needs a length > 0")
+            raise InputError(f"Segment start and end coincide ({start!r}); a wall needs a length > 0")
 
     def __repr__(self) -> str:
         return f"Segment({tuple(self.start)}, {tuple(self.end)})"
@@ -349,7 +350,7 @@ def slope_arc_flat(
     flat_length = require_positive("flat_length", flat_length, "m")
     tangent = np.array([foot_x - arc_radius * math.sin(alpha), arc_radius * (1.0 - math.cos(alpha))])
     if top_height <= tangent[1]:
-        raise ValueError(
+        raise InputError(
             f"top_height = {top_height!r} m must exceed the arc's height Rc(1 - cos a) = {tangent[1]:.4g} m"
         )
     top = np.array([tangent[0] - (top_height - tangent[1]) / math.tan(alpha), top_height])
@@ -498,7 +499,7 @@ class WallArrays:
         shared = np.concatenate([a, b])
         if shared.size != np.unique(shared).size:
             point = ends[np.bincount(shared).argmax()]
-            raise ValueError(f"more than two open wall ends meet at ({point[0]:.6g}, {point[1]:.6g}) m: a joint "
+            raise InputError(f"more than two open wall ends meet at ({point[0]:.6g}, {point[1]:.6g}) m: a joint "
                              "joins exactly two walls (cap the other ends, end_caps=(True, ...))")
         dangling = np.setdiff1d(candidates, shared)
         if dangling.size:

@@ -1,4 +1,5 @@
-"""Every bad input gets an error naming the parameter, the value and the allowed range."""
+"""Every bad input gets an error naming the parameter, the value and the allowed range: an InputError
+(a ValueError; tests/test_error_types.py), or a PreflightError (one) for a set-up that cannot run."""
 
 import math
 
@@ -18,6 +19,7 @@ from pydem_edu import (
     Simulation,
     SimulationError,
 )
+from pydem_edu.errors import InputError
 from tests.helpers import BED, ROCK
 
 
@@ -31,7 +33,7 @@ from tests.helpers import BED, ROCK
     ({"density": float("nan")}, ["density", "nan"]),
 ])
 def test_material_parameters(kwargs, words):
-    with pytest.raises(ValueError) as error:
+    with pytest.raises(InputError) as error:
         Material(**kwargs)
     for word in words:
         assert word in str(error.value)
@@ -54,25 +56,25 @@ def test_material_parameters(kwargs, words):
     (lambda: Arc((0, 0), 1.0, 0.0, 400.0, BED), ["end_deg - start_deg", "400"]),
 ])
 def test_law_body_and_damping_parameters(make, words):
-    with pytest.raises(ValueError) as error:
+    with pytest.raises(InputError) as error:
         make()
     for word in words:
         assert word in str(error.value)
 
 
 def test_cluster_whose_discs_do_not_touch():
-    with pytest.raises(ValueError, match=r"Cluster discs \[1\] do not touch"):
+    with pytest.raises(InputError, match=r"Cluster discs \[1\] do not touch"):
         Cluster([(0.0, 0.0, 0.3), (0.6, 0.0, 0.2)], ROCK)
 
 
 def test_bodies_that_start_overlapping():
     bodies = [Disc(0.3, ROCK, position=(0.0, 0.0)), Disc(0.3, ROCK, position=(0.5, 0.0))]
-    with pytest.raises(ValueError, match=r"body 0 and body 1 overlap by 0.1 m .*initial_overlap_tolerance"):
+    with pytest.raises(InputError, match=r"body 0 and body 1 overlap by 0.1 m .*initial_overlap_tolerance"):
         Simulation(bodies)
 
 
 def test_body_overlapping_a_wall():
-    with pytest.raises(ValueError, match=r"body 0 and wall 0 overlap"):
+    with pytest.raises(InputError, match=r"body 0 and wall 0 overlap"):
         Simulation([Disc(0.3, ROCK, position=(0.0, 0.2))], [Segment((-1, 0), (1, 0), BED)])
 
 
@@ -118,7 +120,7 @@ def test_excessive_overlap_stops_the_run():
     ({"max_overlap_fraction": 0.0}, ["max_overlap_fraction"]),
 ])
 def test_simulation_parameters(kwargs, words):
-    with pytest.raises((ValueError, TypeError)) as error:
+    with pytest.raises((InputError, TypeError)) as error:
         Simulation([Disc(0.3, ROCK, position=(0.0, 1.0))], **kwargs)
     for word in words:
         assert word in str(error.value)
@@ -133,6 +135,6 @@ def test_contact_model_parts_are_checked():
 
 def test_run_needs_a_stopping_rule():
     sim = Simulation([Disc(0.3, ROCK, position=(0.0, 1.0))])
-    with pytest.raises(ValueError, match="duration"):
+    with pytest.raises(InputError, match="duration"):
         sim.run()
     assert math.isfinite(sim.dt)

@@ -8,6 +8,7 @@ import numpy as np
 
 from pydem_edu.bodies.base import Body, RigidPart, rotation
 from pydem_edu.bodies.mass_properties import sum_of_discs, union_of_discs
+from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
 from pydem_edu.validation import require_positive
 
@@ -16,9 +17,9 @@ def parse_discs(discs: Sequence[Sequence[float]], owner: str) -> tuple[np.ndarra
     """Split ``[(dx, dy, r), ...]`` into offsets (k, 2) and radii (k,), with checks."""
     array = np.asarray(discs, dtype=float)
     if array.ndim != 2 or array.shape[1] != 3 or len(array) == 0:
-        raise ValueError(f"{owner} discs must be a non-empty list of (dx, dy, r) triples, got {discs!r}")
+        raise InputError(f"{owner} discs must be a non-empty list of (dx, dy, r) triples, got {discs!r}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{owner} discs must be finite numbers, got {discs!r}")
+        raise InputError(f"{owner} discs must be finite numbers, got {discs!r}")
     for k, r in enumerate(array[:, 2]):
         require_positive(f"{owner} discs[{k}] radius", r, "m")
     return array[:, :2].copy(), array[:, 2].copy()
@@ -58,7 +59,7 @@ class Clump(Body):
     ) -> None:
         self.offsets, self.radii = parse_discs(discs, "Clump")
         if mass_properties not in ("union", "sum"):
-            raise ValueError(f"mass_properties = {mass_properties!r}; allowed: 'union', 'sum'")
+            raise InputError(f"mass_properties = {mass_properties!r}; allowed: 'union', 'sum'")
         self.mass_properties = mass_properties
         super().__init__(material, position, angle, velocity, angular_velocity, fixed)
 

@@ -9,6 +9,7 @@ import numpy as np
 from contact_laws.bond import Bond
 from pydem_edu.bodies.base import Body, RigidPart, rotation
 from pydem_edu.bodies.clump import parse_discs
+from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
 
 
@@ -18,8 +19,8 @@ class Cluster(Body):
     Parameters
     ----------
     discs : [(dx, dy, r), ...] as for :class:`Clump`.  Every pair of discs closer than
-        r_i + r_j + ``touch_tolerance`` is bonded; the bonds must connect all the discs, else a
-        ValueError.  The paper's C-type particle: ``[(0, 0, 0.3), (0.525, 0, 0.225)]``
+        r_i + r_j + ``touch_tolerance`` is bonded; the bonds must connect all the discs, else an
+        InputError (a ValueError).  The paper's C-type particle: ``[(0, 0, 0.3), (0.525, 0, 0.225)]``
         (R_2/R_1 = 0.75, in contact).
     bond : the bond law (:class:`contact_laws.Bond`: tensile strength R_t, shear strength R_s,
         bending spring); ``None`` uses the particle contact model's bond.
@@ -67,7 +68,7 @@ class Cluster(Body):
                         frontier.append(b)
         if len(reached) != n:
             loose = sorted(set(range(n)) - reached)
-            raise ValueError(
+            raise InputError(
                 f"Cluster discs {loose} do not touch the rest: every disc must be within "
                 f"touch_tolerance = {tolerance:g} m of another (gap = distance - r_i - r_j <= tolerance)"
             )

@@ -24,6 +24,7 @@ from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.clump import Clump
 from pydem_edu.bodies.cluster import Cluster
 from pydem_edu.bodies.disc import Disc
+from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
 from pydem_edu.validation import require_positive
 
@@ -44,9 +45,9 @@ class ParticleShape:
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
-            raise ValueError(f"kind = {self.kind!r}; allowed: {', '.join(KINDS)}")
+            raise InputError(f"kind = {self.kind!r}; allowed: {', '.join(KINDS)}")
         if self.kind == "disc" and len(self.discs) != 1:
-            raise ValueError(f"a 'disc' shape has exactly one disc, got {len(self.discs)}")
+            raise InputError(f"a 'disc' shape has exactly one disc, got {len(self.discs)}")
         for k, (_, _, r) in enumerate(self.discs):
             require_positive(f"discs[{k}] radius", r, "m")
         array = np.asarray(self.discs, dtype=float)

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pydem_edu.errors import InputFileError
+
 RUN_FILES = ("metrics.json", "timeseries.csv", "profile.csv", "final_state.npz")
 
 
@@ -24,11 +26,11 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     with path.open(newline="") as handle:
         rows = list(csv.reader(handle))
     if not rows:
-        raise ValueError(f"{path}: empty file, expected a header row")
+        raise InputFileError(f"{path}: empty file, expected a header row")
     header, body = rows[0], rows[1:]
     for number, row in enumerate(body, start=2):
         if len(row) != len(header):
-            raise ValueError(f"{path}, line {number}: {len(row)} cells, the header has {len(header)}")
+            raise InputFileError(f"{path}, line {number}: {len(row)} cells, the header has {len(header)}")
     return {name: np.array([float(row[k]) if row[k] != "" else np.nan for row in body], dtype=float)
             for k, name in enumerate(header)}
 

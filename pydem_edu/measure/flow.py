@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pydem_edu.errors import InputError
+
 if TYPE_CHECKING:  # pragma: no cover
     from pydem_edu.simulation import Simulation
 
@@ -157,7 +159,7 @@ def velocity_profile(view: ParticleView, window: SlopeWindow, bin_width: float =
     Returns ``height`` (bin centres), ``velocity`` (NaN in empty bins) and ``count`` per bin.
     """
     if bin_width <= 0:
-        raise ValueError(f"bin_width = {bin_width!r} m must be > 0")
+        raise InputError(f"bin_width = {bin_width!r} m must be > 0")
     inside = window.contains(view.position)
     _, h = window.coordinates(view.position[inside])
     along = view.velocity[inside] @ window.downslope

@@ -21,15 +21,17 @@ import math
 
 import numpy as np
 
+from pydem_edu.errors import InputError
+
 
 def surface_profile(centres: np.ndarray, radii: np.ndarray, bin_width: float) -> tuple[np.ndarray, np.ndarray]:
     """(x of each non-empty column centre, its surface height) for columns of ``bin_width`` [m]."""
     centres = np.asarray(centres, dtype=float)
     radii = np.asarray(radii, dtype=float)
     if bin_width <= 0:
-        raise ValueError(f"bin_width = {bin_width!r} m must be > 0")
+        raise InputError(f"bin_width = {bin_width!r} m must be > 0")
     if len(centres) == 0:
-        raise ValueError("surface_profile needs at least one particle")
+        raise InputError("surface_profile needs at least one particle")
     column = np.floor((centres[:, 0] - centres[:, 0].min()) / bin_width).astype(int)
     top = np.full(column.max() + 1, -np.inf)
     np.maximum.at(top, column, centres[:, 1] + radii)
@@ -66,18 +68,18 @@ def repose_angle(centres: np.ndarray, radii: np.ndarray, base: float, bin_width:
     crest.  ``max_gap`` (default 3 bin widths) is the widest empty stretch within the heap.
     """
     if not 0.0 <= fit_range[0] < fit_range[1] <= 1.0:
-        raise ValueError(f"fit_range = {fit_range!r} must satisfy 0 <= low < high <= 1")
+        raise InputError(f"fit_range = {fit_range!r} must satisfy 0 <= low < high <= 1")
     x, top = surface_profile(centres, radii, bin_width)
     max_gap = 3.0 * bin_width if max_gap is None else max_gap
     peak = int(np.argmax(top))
     height = float(top[peak] - base)
     if height <= 0:
-        raise ValueError(f"the pile's top {top[peak]:.4g} m is not above the base {base:.4g} m")
+        raise InputError(f"the pile's top {top[peak]:.4g} m is not above the base {base:.4g} m")
     left = _flank(x, top, peak, -1, base, height, fit_range, max_gap)
     right = _flank(x, top, peak, +1, base, height, fit_range, max_gap)
     angles = [f["angle_deg"] for f in (left, right) if f is not None]
     if not angles:
-        raise ValueError("neither flank of the pile has three surface points in the fit range: "
+        raise InputError("neither flank of the pile has three surface points in the fit range: "
                          "the pile is too small for this bin_width")
     return {"angle_deg": float(np.mean(angles)), "left": left, "right": right, "height_m": height,
             "surface": {"x": x.tolist(), "top": top.tolist()}}

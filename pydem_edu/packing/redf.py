@@ -54,6 +54,7 @@ from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.mass_properties import union_of_discs
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping
+from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
@@ -163,7 +164,7 @@ def _grid_sites(polygon: np.ndarray, count: int) -> tuple[np.ndarray, float]:
         if len(grid) >= count:
             return grid, spacing
         spacing *= 0.97
-    raise ValueError(f"could not place {count} particles in the polygon (area {area:.4g} m^2)")
+    raise InputError(f"could not place {count} particles in the polygon (area {area:.4g} m^2)")
 
 
 def _boundary_pressures(sim: Simulation, edge_lengths: np.ndarray) -> tuple[float, list[float]]:
@@ -214,7 +215,7 @@ def redf_pack(
     """
     polygon = np.asarray(polygon, dtype=float)
     if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3:
-        raise ValueError(f"polygon must be (k >= 3, 2) vertices, got shape {polygon.shape}")
+        raise InputError(f"polygon must be (k >= 3, 2) vertices, got shape {polygon.shape}")
     porosity = require_in_range("porosity", porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
     dispersity = require_in_range("dispersity", dispersity, 0.0, 1.0, high_inclusive=False)
     growth = require_in_range("growth", growth, 0.0, 0.5, low_inclusive=False)

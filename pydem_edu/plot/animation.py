@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import animation
 
+from pydem_edu.errors import InputError
 from pydem_edu.plot.snapshots import draw_discs, draw_walls
 from pydem_edu.walls import Wall
 
@@ -22,7 +23,7 @@ def write_animation(path_stem: str | Path, times: Sequence[float], centres: Sequ
                     xlim: tuple[float, float] | None = None, ylim: tuple[float, float] | None = None) -> Path:
     """Write ``path_stem``.mp4 (ffmpeg) or ``path_stem``.gif; returns the path written."""
     if not len(times):
-        raise ValueError("write_animation needs at least one frame")
+        raise InputError("write_animation needs at least one frame")
     figure, ax = plt.subplots(figsize=(10, 4.2))
     draw_walls(ax, walls)
     vmax = max(1.0, float(max(np.max(s) for s in speeds)))

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from pydem_edu.damping import CundallLocalDamping, NoDamping
+from pydem_edu.errors import InputError
 from pydem_edu.measure.flow import rms_speed
 from pydem_edu.measure.repose import repose_angle
 from pydem_edu.packing.redf import redf_pack
@@ -98,7 +99,7 @@ def repose_study(scenario: ReposeScenario, seeds: Sequence[int] = (0, 1, 2),
     """The repose angle over several random packings: (the study: mean, standard deviation, every
     run's measurement; the heaps, in the order of ``seeds``)."""
     if not len(seeds):
-        raise ValueError(f"seeds = {seeds!r} is empty: at least one packing seed is needed")
+        raise InputError(f"seeds = {seeds!r} is empty: at least one packing seed is needed")
     runs, heaps = zip(*(run_repose(scenario.replace(seed=int(seed)), log=log) for seed in seeds), strict=True)
     angles = [r["angle_deg"] for r in runs]
     study = {"material": scenario.material, "phi_m": scenario.friction_deg, "seeds": list(seeds),
@@ -123,9 +124,9 @@ def calibrate_friction(scenario: ReposeScenario, target_deg: float, low: float =
     evaluation in order (``phi_m``, ``mean_deg``, ``std_deg``).
     """
     if not 0.0 <= low < high < 90.0:
-        raise ValueError(f"low = {low!r} and high = {high!r} deg must satisfy 0 <= low < high < 90")
+        raise InputError(f"low = {low!r} and high = {high!r} deg must satisfy 0 <= low < high < 90")
     if not 0.0 < target_deg < 90.0:
-        raise ValueError(f"target_deg = {target_deg!r} must lie in (0, 90) deg")
+        raise InputError(f"target_deg = {target_deg!r} must lie in (0, 90) deg")
     history: list[dict] = []
 
     def evaluate(phi_m: float) -> float:

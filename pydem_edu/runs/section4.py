@@ -25,7 +25,7 @@ import time as wallclock
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from pydem_edu.errors import InputFileError
+from pydem_edu.errors import InputError, InputFileError
 from pydem_edu.io.files import _atomic_write, make_directory, prepare_output_directory
 from pydem_edu.io.inputs import read_json
 from pydem_edu.plot.snapshots import save_figure
@@ -91,7 +91,7 @@ def run_section4(out: Path, quick: bool = False, workers: int | None = None, ove
                       tuple(meta.get("seeds", seeds)))
         return results
     if not seeds:
-        raise ValueError("seeds = () is empty: the repose tests need at least one packing seed")
+        raise InputError("seeds = () is empty: the repose tests need at least one packing seed")
     if workers is not None:
         require_count("workers", workers)
     out = prepare_output_directory(out, overwrite)

@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass, field
 from datetime import datetime
 from pathlib import Path
 
+from pydem_edu.errors import InputFileError
 from pydem_edu.io.files import _atomic_write, make_directory
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.avalanche import TABLE2_QUANTITIES
@@ -166,7 +167,7 @@ def _read_json(path: Path) -> dict | None:
 def read_ensemble(sweep_dir: str | Path) -> Ensemble:
     """Read ``sweep_dir/index.sqlite`` and the finished runs' metrics.json, grouped by Table 2 model.
 
-    FileNotFoundError if the directory holds no index.sqlite; ValueError if the index lists no run,
+    FileNotFoundError if the directory holds no index.sqlite; InputFileError if the index lists no run,
     or none of its runs is a Table 2 model.
     """
     directory = Path(sweep_dir)
@@ -181,7 +182,7 @@ def read_ensemble(sweep_dir: str | Path) -> Ensemble:
     finally:
         index.close()
     if not rows:
-        raise ValueError(f"{directory / 'index.sqlite'} lists no run")
+        raise InputFileError(f"{directory / 'index.sqlite'} lists no run")
     models = {name: ModelRuns(row) for name, row in TABLE2.items()}
     not_counted: list[str] = []
     differences: dict[str, set] = {}
@@ -236,7 +237,7 @@ def read_ensemble(sweep_dir: str | Path) -> Ensemble:
             if machine.get("platform"):
                 machines.add(f"{machine['platform']} ({machine.get('processor') or '?'}, {machine.get('cpu_count')} cores)")
     if not assigned:
-        raise ValueError(f"{directory / 'index.sqlite'}: none of its {len(rows)} runs is a Table 2 model "
+        raise InputFileError(f"{directory / 'index.sqlite'}: none of its {len(rows)} runs is a Table 2 model "
                          f"(model1 ... model15, model8b with the table's parameters)")
     return Ensemble(directory, models, counts, not_counted,
                     {k: sorted(json.loads(v) for v in values) for k, values in sorted(differences.items())},

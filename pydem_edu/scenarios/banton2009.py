@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pydem_edu.errors import UnknownNameError
+from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
 
@@ -114,7 +114,7 @@ class Section3Geometry:
         c1 = c0 + self.box_length * down
         inset = self.box_thickness / math.tan(math.radians(self.box_angle_deg))
         if 2.0 * inset >= self.box_length:
-            raise ValueError(f"box_length = {self.box_length} m is too short for box_thickness = "
+            raise InputError(f"box_length = {self.box_length} m is too short for box_thickness = "
                              f"{self.box_thickness} m at box_angle_deg = {self.box_angle_deg}")
         c2 = c1 - inset * down + self.box_thickness * normal
         c3 = c0 + inset * down + self.box_thickness * normal

@@ -34,7 +34,7 @@ from contact_laws.coulomb import Coulomb
 from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.shapes import ParticleShape
-from pydem_edu.errors import UnknownNameError
+from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
 from pydem_edu.validation import require_in_range, require_positive
@@ -83,11 +83,11 @@ EXPERIMENTS = {
 }
 
 def require_lab_material(material: str) -> str:
-    """Return ``material`` or raise ValueError listing the materials of Table 4 (with a close match)."""
+    """Return ``material`` or raise InputError listing the materials of Table 4 (with a close match)."""
     if material not in LAB_MATERIALS:
         close = difflib.get_close_matches(material, LAB_MATERIALS, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ValueError(f"material = {material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
+        raise InputError(f"material = {material!r}{hint}; allowed: {', '.join(LAB_MATERIALS)}")
     return material
 
 
@@ -157,21 +157,21 @@ class ChuteScenario:
         for name in ("CRd", "CRs"):
             require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
         if self.slip_limit_force not in SLIP_LIMIT_FORCES:
-            raise ValueError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
+            raise InputError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
         for name in ("kn", "ks", "kn_bed", "ks_bed", "particle_scale", "arc_radius", "gate_distance", "flat_length",
                      "settle_speed", "max_settle_time", "rest_speed", "rest_window", "max_duration",
                      "sample_interval", "frame_interval"):
             require_positive(name, getattr(self, name))
         if not isinstance(self.particle_count, int) or isinstance(self.particle_count, bool) or self.particle_count < 10:
-            raise ValueError(f"particle_count = {self.particle_count!r} must be an integer >= 10")
+            raise InputError(f"particle_count = {self.particle_count!r} must be an integer >= 10")
         require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
         require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise ValueError(f"seed = {self.seed!r} must be an integer")
+            raise InputError(f"seed = {self.seed!r} must be an integer")
 
     # ------------------------------------------------------------------ construction
     @classmethod

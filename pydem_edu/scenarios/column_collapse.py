@@ -18,6 +18,7 @@ import numpy as np
 
 from contact_laws import ContactModel, Coulomb, LinearDashpot
 from pydem_edu.bodies import Disc
+from pydem_edu.errors import InputError
 from pydem_edu.integrators import Integrator, Leapfrog
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
@@ -47,7 +48,7 @@ def column_collapse(
     ``model`` replaces the benchmark's contact model (for particles and floor alike).
     """
     if nx < 1 or ny < 1:
-        raise ValueError(f"nx = {nx!r} and ny = {ny!r} must be integers >= 1")
+        raise InputError(f"nx = {nx!r} and ny = {ny!r} must be integers >= 1")
     rng = np.random.default_rng(seed)
     r_max = MEAN_RADIUS * (1.0 + DISPERSITY)
     spacing = 2.0 * r_max * 1.001

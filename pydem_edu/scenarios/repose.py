@@ -37,7 +37,7 @@ from contact_laws.model import ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.shapes import ParticleShape
-from pydem_edu.errors import UnknownNameError
+from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.scenarios.files import check_names, scenario_from_file, scenario_to_toml
@@ -100,7 +100,7 @@ class ReposeScenario:
         if self.CRd is not None:
             require_in_range("CRd", self.CRd, 0.0, 1.0, low_inclusive=False)
         if not isinstance(self.count, int) or isinstance(self.count, bool) or self.count < 20:
-            raise ValueError(f"count = {self.count!r} must be an integer >= 20")
+            raise InputError(f"count = {self.count!r} must be an integer >= 20")
         require_in_range("hopper_half_angle", self.hopper_half_angle, 0.0, 80.0, unit="deg")
         for name in ("outlet_diameters", "outlet_height_factor", "kn", "ks", "base_extent", "base_disc_factor",
                      "settle_speed", "max_settle_time", "rest_speed", "max_duration"):
@@ -110,6 +110,8 @@ class ReposeScenario:
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("pour_damping", self.pour_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise InputError(f"seed = {self.seed!r} must be an integer")
 
     @classmethod
     def presets(cls) -> tuple[str, ...]:

@@ -14,6 +14,7 @@ import numpy as np
 
 from contact_laws import ContactModel, Coulomb, HystereticCR
 from pydem_edu.bodies import Clump, Disc
+from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
 from pydem_edu.walls import Segment, slope_arc_flat
@@ -48,7 +49,7 @@ def small_avalanche(
     another law).
     """
     if particle_type not in ("A", "B", "C"):
-        raise ValueError(f"particle_type = {particle_type!r}; allowed: 'A' (discs), 'B' (clumps), 'C' (pairs)")
+        raise InputError(f"particle_type = {particle_type!r}; allowed: 'A' (discs), 'B' (clumps), 'C' (pairs)")
     rng = np.random.default_rng(seed)
     alpha = math.radians(slope_deg)
     r_max = mean_radius * (1.0 + 0.5 * dispersity)

@@ -16,7 +16,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from pydem_edu.errors import UnknownNameError
+from pydem_edu.errors import InputFileError, UnknownNameError
 from pydem_edu.io.files import _atomic_write
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.sweeps.index import SweepIndex
@@ -42,7 +42,7 @@ def sweep_report(directory: str | Path, x: str | None = None, metrics: Sequence[
     finally:
         index.close()
     if not rows:
-        raise ValueError(f"{directory}/index.sqlite lists no run")
+        raise InputFileError(f"{directory}/index.sqlite lists no run")
     swept = list(dict.fromkeys(name for row in rows for name in row["params"]))
     metric_names = list(dict.fromkeys(k for row in rows if row["metrics"] for k in row["metrics"]))
     if x is None:

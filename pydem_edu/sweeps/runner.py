@@ -36,6 +36,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
+from pydem_edu.errors import InputError
 from pydem_edu.io.files import make_directory
 from pydem_edu.sweeps.index import SweepIndex
 from pydem_edu.sweeps.spec import SweepSpec, load_sweep
@@ -233,7 +234,7 @@ def _run_on_dask(spec: SweepSpec, index: SweepIndex, out: Path, todo: list[tuple
     try:
         client = Client(scheduler, timeout="30s")
     except (OSError, ValueError) as error:  # no scheduler there, or not an address
-        raise ValueError(f"scheduler = {scheduler!r}: cannot connect to a Dask scheduler there ({error})") from None
+        raise InputError(f"scheduler = {scheduler!r}: cannot connect to a Dask scheduler there ({error})") from None
     with client:
         workers = max(1, sum(w["nthreads"] for w in client.scheduler_info()["workers"].values()))
         bar = _Progress(len(spec.runs), workers, progress)

@@ -45,7 +45,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from pydem_edu.errors import UnknownNameError
+from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.io.inputs import parse_toml, read_text
 from pydem_edu.scenarios.files import check_names, coerce_value, field_types
 from pydem_edu.scenarios.kinds import Scenario, kind_of, load_scenario, scenario_kind
@@ -100,20 +100,20 @@ def load_sweep(path: str | Path) -> SweepSpec:
                                f"{', '.join(sorted(_TABLES))}")
     sweep = data.get("sweep")
     if not isinstance(sweep, dict) or "base" not in sweep:
-        raise ValueError(f"{path}: a sweep file needs a [sweep] table with base = \"model3\" (or exp87, or a .toml)")
+        raise InputError(f"{path}: a sweep file needs a [sweep] table with base = \"model3\" (or exp87, or a .toml)")
     extra = set(sweep) - {"base", "quick"}
     if extra:
         raise UnknownNameError(f"{path}: unknown key(s) {sorted(extra)} in [sweep]; allowed: base, quick")
     base = sweep["base"]
     if not isinstance(base, str):
-        raise ValueError(f"{path}: [sweep] base = {base!r} must be a string (a preset, exp87, or a .toml); "
+        raise InputError(f"{path}: [sweep] base = {base!r} must be a string (a preset, exp87, or a .toml); "
                          f"to run several bases, sweep base in [grid], [zip] or [[runs]]")
     quick = sweep.get("quick", False)
     if not isinstance(quick, bool):
-        raise ValueError(f"{path}: [sweep] quick = {quick!r} must be true or false")
+        raise InputError(f"{path}: [sweep] quick = {quick!r} must be true or false")
     kind = _kind(base, path.parent)
     if scenario_kind(kind).runner is None:
-        raise ValueError(f"{path}: [sweep] base = {base!r} is a {kind} scenario, a kind with no run driver to sweep")
+        raise InputError(f"{path}: [sweep] base = {base!r} is a {kind} scenario, a kind with no run driver to sweep")
     types = {**_field_types(kind), "base": str}
 
     fixed = dict(data.get("scenario", {}))
@@ -127,9 +127,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
             check_names(grid, types, f"{path} [grid]")
             for name, values in grid.items():
                 if not isinstance(values, list):
-                    raise ValueError(f"{path} [grid]: {name} = {values!r} must be a list of values")
+                    raise InputError(f"{path} [grid]: {name} = {values!r} must be a list of values")
                 if not values:
-                    raise ValueError(f"{path} [grid]: {name} has an empty list: the grid would have no run")
+                    raise InputError(f"{path} [grid]: {name} has an empty list: the grid would have no run")
                 axes.append([{name: coerce_value(name, v, types[name], f"{path} [grid]")} for v in values])
             continue
         zipped = data["zip"]
@@ -137,12 +137,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
         lengths = {}
         for name, values in zipped.items():
             if not isinstance(values, list):
-                raise ValueError(f"{path} [zip]: {name} = {values!r} must be a list of values")
+                raise InputError(f"{path} [zip]: {name} = {values!r} must be a list of values")
             if not values:
-                raise ValueError(f"{path} [zip]: {name} has an empty list")
+                raise InputError(f"{path} [zip]: {name} has an empty list")
             lengths[name] = len(values)
         if len(set(lengths.values())) > 1:
-            raise ValueError(f"{path} [zip]: the lists must have one length, got {lengths}")
+            raise InputError(f"{path} [zip]: the lists must have one length, got {lengths}")
         n = next(iter(lengths.values()), 0)
         axes.append([{name: coerce_value(name, zipped[name][k], types[name], f"{path} [zip]") for name in zipped}
                      for k in range(n)])
@@ -150,17 +150,17 @@ def load_sweep(path: str | Path) -> SweepSpec:
         if axes else []
     explicit = data.get("runs", [])
     if not isinstance(explicit, list):
-        raise ValueError(f"{path}: runs must be an array of tables ([[runs]])")
+        raise InputError(f"{path}: runs must be an array of tables ([[runs]])")
     for k, run in enumerate(explicit):
         check_names(run, types, f"{path} [[runs]] #{k + 1}")
         runs.append({name: coerce_value(name, v, types[name], f"{path} [[runs]] #{k + 1}") for name, v in run.items()})
     if not runs:
-        raise ValueError(f"{path}: the sweep has no run: give a [grid], a [zip] or [[runs]]")
+        raise InputError(f"{path}: the sweep has no run: give a [grid], a [zip] or [[runs]]")
     if "base" in fixed:
-        raise ValueError(f"{path} [scenario]: base is set in [sweep] (or swept in [grid], [zip], [[runs]])")
+        raise InputError(f"{path} [scenario]: base is set in [sweep] (or swept in [grid], [zip], [[runs]])")
     for k, run in enumerate(runs):
         if "base" in run and _kind(run["base"], path.parent) != kind:
-            raise ValueError(f"{path}: run #{k + 1} has base = {run['base']!r}, a {_kind(run['base'], path.parent)}, "
+            raise InputError(f"{path}: run #{k + 1} has base = {run['base']!r}, a {_kind(run['base'], path.parent)}, "
                              f"in a sweep of "
                              f"{kind}s ([sweep] base = {base!r}): one sweep runs one kind of scenario")
     swept = tuple(dict.fromkeys(name for run in runs for name in run))
@@ -170,9 +170,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
     for k, run in enumerate(runs):  # every scenario is valid, and no two runs are the same
         try:
             key = spec.key(run)
-        except (ValueError, KeyError, TypeError) as error:
+        except (InputError, UnknownNameError) as error:  # a value or name refused: the same error, saying which run
             raise type(error)(f"{path}: run #{k + 1} {run}: {error}") from None
         if key in keys:
-            raise ValueError(f"{path}: run #{k + 1} {run} repeats an earlier run")
+            raise InputError(f"{path}: run #{k + 1} {run} repeats an earlier run")
         keys.add(key)
     return spec
