@@ -11,7 +11,10 @@ cluster), ``table2-ensemble`` (Table 2 as means and spreads over a sweep's packi
 A mistake in the input (a missing, unreadable or malformed file, a bad value, an unknown name, an
 existing file given as an output directory) is one line on stderr naming it, exit status 2; a run
 that fails (a SimulationError, a failed model or sweep run) is one line too, saying where its
-records are, exit status 1.  Anything else is a bug and shows its traceback.
+records are, exit status 1.  Anything else is a bug and shows its traceback.  "The input" means
+the project's own error types (:mod:`pydem_edu.errors`: InputError, InputFileError, PreflightError,
+UnknownNameError) and FileNotFoundError / FileExistsError naming a path; a bare ValueError or
+KeyError is not one of them, so a bug that raises one is not disguised as a mistake of the user's.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import os
 import sys
 from pathlib import Path
 
-from pydem_edu.errors import PydemError, SimulationError, UnknownNameError
+from pydem_edu.errors import InputError, PydemError, SimulationError, UnknownNameError
 
 #: the contact kernels of ``Simulation(kernel=...)``
 KERNELS = ("auto", "numpy", "compiled")
@@ -44,96 +47,59 @@ def _demo(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from pydem_edu.benchmarks.throughput import run
 
-    try:
+    try:  # int() of the user's text, nothing else: its ValueError is the user's
         sizes = [int(s) for s in args.sizes.split(",")]
     except ValueError:
-        raise ValueError(f"--sizes {args.sizes!r} must be column sides separated by commas, e.g. 30,60,120") from None
+        raise InputError(f"--sizes {args.sizes!r} must be column sides separated by commas, e.g. 30,60,120") from None
     if min(sizes) < 1:
-        raise ValueError(f"--sizes {args.sizes!r}: every column side must be >= 1")
+        raise InputError(f"--sizes {args.sizes!r}: every column side must be >= 1")
     kernels = tuple(args.kernel.split(","))
     for kernel in kernels:
         if kernel not in KERNELS:
             raise UnknownNameError(f"--kernel {kernel!r} is not a contact kernel; allowed: {', '.join(KERNELS)}")
     for name, value in (("--steps", args.steps), ("--repeats", args.repeats), ("--threads", args.threads)):
         if value < 1:
-            raise ValueError(f"{name} {value} must be >= 1")
-    try:
+            raise InputError(f"{name} {value} must be >= 1")
+    try:  # float() of the user's text, nothing else: not a number is refused just below, as is <= 0
         skin = None if args.skin == "engine" else float(args.skin)
     except ValueError:
         skin = math.nan
     if skin is not None and not skin > 0.0:
-        raise ValueError(f"--skin {args.skin!r} must be a length > 0 [m] or 'engine' (the engine's default)")
+        raise InputError(f"--skin {args.skin!r} must be a length > 0 [m] or 'engine' (the engine's default)")
     run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
         track_energy=args.track_energy, kernels=kernels, skin=skin, threads=args.threads)
     return 0
 
 
-def _run_chute(scenario, args: argparse.Namespace) -> int:
-    from pydem_edu.io import prepare_output_directory
-    from pydem_edu.runs.chute import SECTION4_QUANTITIES, run_chute
-
-    if args.resume:
-        raise ValueError("--resume is for the section 3 avalanches; a chute run is short: run it again")
-    out = prepare_output_directory(args.out, args.overwrite)
-    metrics = run_chute(scenario, out, cache_dir=args.cache, progress=True, vtk=not args.no_vtk,
-                        animation=not args.no_animation)
-    ours, paper = metrics["ours"], metrics["paper"]
-    print(f"{scenario.name} ({metrics['stop_reason']}, {metrics['wall_time_s']['total']:.0f} s wall):")
-    for key in (*SECTION4_QUANTITIES, "asymmetry", "max_airborne_fraction"):
-        value = ours.get(key)
-        text = "-" if value is None else f"{value:.4g}"
-        print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:g})" if key in paper else ""))
-    print(f"outputs in {out}/")
-    return 0
-
-
-def _run_avalanche(scenario, args: argparse.Namespace) -> int:
-    from pydem_edu.io.files import prepare_output_directory, require_directory_path
-    from pydem_edu.runs.avalanche import run_avalanche
-
-    out = require_directory_path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
-    metrics = run_avalanche(scenario, out, cache_dir=args.cache, progress=True, vtk=not args.no_vtk,
-                            animation=not args.no_animation, resume=args.resume)
-    ours, paper = metrics["ours"], metrics["paper"] or {}
-    print(f"{scenario.name}: {metrics['stop_reason']} after {metrics['simulated_time_after_release_s']:.1f} s "
-          f"(wall {metrics['wall_time_s']['total']:.0f} s)")
-    for key in ("L", "F", "G", "sigma", "Lf", "Tf", "V_m", "zeta", "N_d", "N_c"):
-        value = ours.get(key)
-        text = "n/a" if value is None else f"{value:.4g}"
-        print(f"  {key:6s} ours {text:>10s}" + (f"   paper {paper[key]:.4g}" if key in paper else ""))
-    print(f"wrote {out}/metrics.json, timeseries.csv, profile.csv, final_state.npz, avalanche.png, timeseries.png"
-          + ("" if args.no_vtk else ", vtk/") + ("" if args.no_animation else ", animation"))
-    return 0
-
-
 def _run(args: argparse.Namespace) -> int:
-    from pydem_edu.scenarios.kinds import load_scenario
+    """``pydem-edu run``: a scenario of any kind through its kind's driver (pydem_edu.scenarios.kinds)."""
+    from pydem_edu.io.files import prepare_output_directory, require_directory_path
+    from pydem_edu.scenarios.kinds import load_scenario, scenario_kind, scenario_kinds
 
     scenario = load_scenario(args.scenario, quick=args.quick)
-    if scenario.kind == "avalanche":
-        return _run_avalanche(scenario, args)
-    if scenario.kind == "chute":
-        return _run_chute(scenario, args)
-    return _run_any(scenario, args)
-
-
-def _run_any(scenario, args: argparse.Namespace) -> int:
-    """A scenario of any other kind, through its registered driver: its metrics' ``ours`` printed."""
-    from pydem_edu.io import prepare_output_directory
-    from pydem_edu.scenarios.kinds import scenario_kind
-
-    if args.resume:
-        raise ValueError(f"--resume is for the section 3 avalanches; a {scenario.kind} run is short: run it again")
-    out = prepare_output_directory(args.out, args.overwrite)
-    metrics = scenario_kind(scenario.kind).run_function()(scenario, out, cache_dir=args.cache, progress=True,
-                                                         vtk=not args.no_vtk, animation=not args.no_animation)
-    paper = metrics.get("paper") or {}
-    print(f"{scenario.name}: {metrics.get('stop_reason', 'done')}")
-    for key, value in (metrics.get("ours") or {}).items():
-        text = "-" if value is None else f"{value:.4g}"
-        print(f"  {key:>12} = {text}" + (f"   (paper {paper[key]:g})" if key in paper else ""))
+    kind = scenario_kind(scenario.kind)
+    options = {"cache_dir": args.cache, "progress": True, "vtk": not args.no_vtk, "animation": not args.no_animation}
+    if kind.resumable:
+        options["resume"] = args.resume
+    elif args.resume:
+        resumable = ", ".join(name for name, other in scenario_kinds().items() if other.resumable)
+        raise InputError(f"--resume: a {kind.name} run keeps no checkpoint (the kinds that do: {resumable}); "
+                         "run it again")
+    out = require_directory_path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
+    metrics = kind.run_function()(scenario, out, **options)
+    _print_metrics(scenario.name, metrics)
     print(f"outputs in {out}/")
     return 0
+
+
+def _print_metrics(name: str, metrics: dict) -> None:
+    """A run's stop reason and wall time, then each of its metrics ("ours") with the paper's beside it."""
+    wall = (metrics.get("wall_time_s") or {}).get("total")
+    print(f"{name}: {metrics.get('stop_reason', 'done')}" + (f" ({wall:.0f} s wall)" if wall is not None else ""))
+    paper = metrics.get("paper") or {}
+    for key, value in (metrics.get("ours") or {}).items():
+        text = "-" if value is None else f"{value:.4g}"
+        print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:.4g})" if key in paper else ""))
 
 
 def _scenario(args: argparse.Namespace) -> int:
@@ -170,7 +136,7 @@ def _repose(args: argparse.Namespace) -> int:
                               base_disc_factor=args.base_disc_factor, **(QUICK if args.quick else {}))
     _require_seeds(args.seeds)
     if args.calibrate is not None and not 0.0 < args.calibrate < 90.0:
-        raise ValueError(f"--calibrate {args.calibrate:g} deg: the target repose angle must lie in (0, 90) deg")
+        raise InputError(f"--calibrate {args.calibrate:g} deg: the target repose angle must lie in (0, 90) deg")
     seeds = tuple(range(args.seeds))
     out = prepare_output_directory(args.out, args.overwrite)
     paper = PAPER_REPOSE[args.material]
@@ -239,10 +205,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
 
-    run = commands.add_parser("run", help="run a section 3 avalanche (a Table 2 preset) or a section 4 chute "
-                              "experiment (exp87, exp97, exp117), or a scenario .toml of either kind, to rest")
-    run.add_argument("scenario", help="model1 ... model15, model8b, exp87, exp97, exp117, or a scenario file "
-                     "(see `pydem-edu scenario`)")
+    from pydem_edu.scenarios.kinds import scenario_kinds
+
+    presets = "; ".join(f"{kind.name}: {', '.join(kind.presets())}" for kind in scenario_kinds().values())
+    run = commands.add_parser("run", help="run a scenario of any kind (" + ", ".join(scenario_kinds())
+                              + "): a preset or a scenario .toml, to rest")
+    run.add_argument("scenario", help=f"a preset ({presets}) or a scenario file (see `pydem-edu scenario`)")
     run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--quick", action="store_true", help="the reduced version: avalanches with 3 times larger "
                      "particles (9 times fewer), chutes with 2 times larger (4 times fewer)")
@@ -253,10 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--cache", default=None, help="directory of reusable REDF packings (default: none)")
     run.set_defaults(handler=_run)
 
-    scenario = commands.add_parser("scenario", help="print a preset of any kind (avalanche, chute, heap) as a TOML "
-                                   "scenario file to copy and edit")
-    scenario.add_argument("scenario", help="model1 ... model15, model8b, exp87, exp97, exp117, heap-vestolen, "
-                          "heap-glass (or a .toml file to normalise)")
+    scenario = commands.add_parser("scenario", help="print a preset of any kind (" + ", ".join(scenario_kinds())
+                                   + ") as a TOML scenario file to copy and edit")
+    scenario.add_argument("scenario", help=f"a preset ({presets}), or a .toml file to normalise")
     scenario.add_argument("--quick", action="store_true", help="the preset's quick version")
     scenario.set_defaults(handler=_scenario)
 
@@ -346,7 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _require_seeds(seeds: int) -> None:
     if seeds < 1:
-        raise ValueError(f"--seeds {seeds} must be >= 1 (the number of random packings)")
+        raise InputError(f"--seeds {seeds} must be >= 1 (the number of random packings)")
 
 
 def _print_error(command: str, error: BaseException | str) -> None:
@@ -366,8 +333,9 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as error:  # a run that failed; the error's note says where its records are
         _print_error(args.command, error)
         return 1
-    except (PydemError, ValueError, FileNotFoundError, FileExistsError) as error:  # the user's input
-        # not KeyError: an unknown name raises UnknownNameError (a PydemError); any other KeyError is a bug
+    except (PydemError, FileNotFoundError, FileExistsError) as error:  # the user's input (module docstring)
+        # PydemError: InputError (a bad value, with InputFileError and PreflightError) and UnknownNameError.
+        # Not ValueError nor KeyError: those the library raises only for a bug, which shows its traceback.
         _print_error(args.command, error)
         return 2
 

@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 
 import pytest
 
 from pydem_edu.cli import main
+from pydem_edu.errors import PydemError
 from pydem_edu.sweeps.index import SweepIndex
 from tests.helpers import TINY_AVALANCHE
 
@@ -231,6 +234,14 @@ def test_an_unknown_name_is_named_with_the_valid_ones(command, words, tmp_path, 
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "0"], ["--repeats", "0"]),
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--skin", "wide"], ["--skin", "'wide'", "engine"]),
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--skin", "-1"], ["--skin", "'-1'", "> 0"]),
+    (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--threads", "0"], ["--threads", "0"]),
+    # values refused by the library (an InputError), not by the command line itself
+    (["repose", "--material", "glass", "--phi-m", "95", "--out", "{tmp}/r"], ["phi_m = 95.0 deg", "[0, 90)"]),
+    (["repose", "--material", "glass", "--pour-damping", "1", "--out", "{tmp}/r"], ["pour_damping = 1.0", "[0, 1)"]),
+    (["repose", "--material", "glass", "--base-disc-factor", "0", "--out", "{tmp}/r"], ["base_disc_factor = 0.0"]),
+    (["section4", "--out", "{tmp}/r", "--workers", "0"], ["workers = 0", ">= 1"]),
+    (["table2", "--out", "{tmp}/r", "--models", "2", "--workers", "0"], ["workers = 0", ">= 1"]),
+    (["run", "exp87", "--quick", "--resume", "--out", "{tmp}/r"], ["--resume", "a chute run keeps no checkpoint", "avalanche, profile"]),
 ])
 def test_a_bad_value_is_named_before_anything_runs(command, words, tmp_path, capsys):
     sweep = tmp_path / "study.toml"
@@ -259,3 +270,61 @@ def test_a_bad_value_in_a_scenario_file_names_the_file_and_runs_nothing(line, wo
     for word in words:
         assert word in message
     assert not (tmp_path / "out").exists()
+
+
+# ---------------------------------------------------------------- a bug is not an input error
+#: each command and a library function its handler calls (looked up when the handler runs)
+HANDLER_CALLS = [
+    (["run", "model3", "--out", "{tmp}/out"], "pydem_edu.scenarios.kinds", "load_scenario"),
+    (["scenario", "model3"], "pydem_edu.scenarios.kinds", "load_scenario"),
+    (["table2", "--out", "{tmp}/t2", "--models", "2"], "pydem_edu.runs.table2", "run_table2"),
+    (["repose", "--material", "glass", "--out", "{tmp}/r"], "pydem_edu.runs.repose", "write_repose_study"),
+    (["section4", "--out", "{tmp}/s"], "pydem_edu.runs.section4", "run_section4"),
+    (["sweep", "{tmp}/study.toml"], "pydem_edu.sweeps", "run_sweep"),
+    (["sweep-report", "{tmp}"], "pydem_edu.sweeps", "sweep_report"),
+    (["table2-ensemble", "{tmp}"], "pydem_edu.runs.table2_ensemble", "read_ensemble"),
+    (["demo", "--out", "{tmp}/d"], "pydem_edu.runs.demo", "run_demo"),
+    (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1"], "pydem_edu.benchmarks.throughput", "run"),
+]
+
+
+@pytest.mark.parametrize("command, module, function", HANDLER_CALLS, ids=[c[0][0] for c in HANDLER_CALLS])
+@pytest.mark.parametrize("error", [ValueError, KeyError, TypeError])
+def test_a_bug_in_the_library_propagates_with_its_traceback(command, module, function, error, tmp_path, capsys,
+                                                            monkeypatch):
+    """A plain ValueError (KeyError, TypeError) from inside the library is a bug, not the user's
+    mistake: ``main`` lets it through (the console script then prints its traceback) instead of
+    turning it into a one-line "error: bug" and exit status 2."""
+    import importlib
+
+    def broken(*args, **kwargs):
+        raise error("bug")
+
+    monkeypatch.setattr(importlib.import_module(module), function, broken)
+    with pytest.raises(error) as raised:
+        main([a.format(tmp=tmp_path) for a in command])
+    assert str(raised.value) in ("bug", "'bug'") and not isinstance(raised.value, PydemError)
+    assert "error: bug" not in capsys.readouterr().err
+
+
+def test_the_console_script_shows_a_bug_as_a_traceback(tmp_path):
+    """The same through the interpreter, as a user runs it: a traceback ending in the ValueError,
+    exit status 1 (Python's own for an uncaught exception), not our one line with status 2."""
+    script = ("import sys, pydem_edu.scenarios.kinds as kinds\n"
+              "def broken(*args, **kwargs):\n"
+              "    raise ValueError('bug')\n"
+              "kinds.load_scenario = broken\n"
+              "from pydem_edu.cli import main\n"
+              "sys.exit(main(['scenario', 'model3']))\n")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert run.returncode == 1, run.stderr
+    assert "Traceback (most recent call last)" in run.stderr and run.stderr.rstrip().endswith("ValueError: bug")
+    assert "pydem-edu scenario: error:" not in run.stderr
+
+
+def test_the_same_bad_value_is_still_one_line_through_the_console_script(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "pydem_edu.cli", "repose", "--material", "glass", "--phi-m", "95",
+                          "--out", str(tmp_path / "r")], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2
+    line = error_line(run.stderr, "repose")
+    assert "phi_m = 95.0 deg is outside the allowed range [0, 90) deg" in line

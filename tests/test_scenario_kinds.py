@@ -19,6 +19,7 @@ from pydem_edu.scenarios import kinds
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 from pydem_edu.scenarios.chute import ChuteScenario
 from pydem_edu.scenarios.kinds import ScenarioKind, all_presets, load_scenario, register_scenario_kind
+from pydem_edu.scenarios.profile import ProfileScenario
 from pydem_edu.scenarios.repose import ReposeScenario
 from pydem_edu.sweeps.spec import load_sweep
 
@@ -36,7 +37,7 @@ def test_every_preset_goes_through_its_file_unchanged(tmp_path, preset, quick):
 
 def test_the_kinds_and_their_classes():
     assert {name: kind.scenario_class for name, kind in kinds.scenario_kinds().items()} == {
-        "avalanche": AvalancheScenario, "chute": ChuteScenario, "heap": ReposeScenario}
+        "avalanche": AvalancheScenario, "chute": ChuteScenario, "heap": ReposeScenario, "profile": ProfileScenario}
     assert load_scenario("exp97", quick=True).particle_scale == 2.0  # the chute's own quick version
     assert load_scenario("heap-glass").material == "glass"
 

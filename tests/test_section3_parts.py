@@ -10,7 +10,7 @@ import pytest
 from pydem_edu import Arc, Disc, Segment, Simulation
 from pydem_edu.measure.flow import ParticleView, SlopeWindow, coordination, flow_statistics, velocity_profile
 from pydem_edu.scenarios.avalanche import AvalancheScenario
-from pydem_edu.scenarios.banton2009 import TABLE2
+from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2
 from pydem_edu.walls import WallArrays
 from tests.helpers import BED, ROCK
 
@@ -72,7 +72,7 @@ def test_presets_carry_table2_and_the_quick_version() -> None:
         scenario = AvalancheScenario.from_preset(name)
         assert (scenario.particle_type, scenario.phi_m, scenario.delta, scenario.CRd, scenario.CRs) == (
             row.particle_type, row.phi_m, row.delta, row.CRd, row.CRs)
-        assert scenario.paper_results() == row.paper
+        assert scenario.paper_results() == {**row.paper, "N_c": PAPER_PARTICLE_COUNTS[row.particle_type]}
     quick = AvalancheScenario.from_preset("model3", quick=True)
     assert quick.particle_scale == 3.0
     assert quick.replace(phi_m=30.0).paper_results() is None  # not Table 2's model any more

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from pydem_edu.scenarios.avalanche import AvalancheScenario
+from pydem_edu.topography import surface_height
 from tests.helpers import TINY_AVALANCHE as TINY
 from tests.vtk_checks import assert_frame_is_well_formed, assert_frame_matches_state, read_vtk_series
 
@@ -42,7 +43,10 @@ def test_metrics_are_complete_and_consistent(tiny_run) -> None:
     assert metrics["scenario"]["particle_type"] == "B" and metrics["scenario"]["particle_scale"] == 5.0
     assert metrics["paper"]["L"] == 1122.9  # same parameters as model 2 (coarser particles): compared with it
     assert metrics["stop_reason"].startswith("max_duration")  # 2 s is far too short to come to rest
-    assert ours["F"] == pytest.approx(math.degrees(math.atan2(364.6, ours["L"])))
+    # F's drop H: from the corner down to the bed under the front (still on the 45 deg slope at 2 s)
+    drop = 364.6 - surface_height(AvalancheScenario(**metrics["scenario"]).bed_walls(), ours["X_front"])
+    assert 0.0 < drop < 364.6
+    assert ours["F"] == pytest.approx(math.degrees(math.atan2(drop, ours["L"])))
     # the scheme's energy error: measured 3.8e-4 of the dissipated (the dense collapses of
     # test_conservation.py: up to 4.1e-4 at the automatic dt, second order); allowed 2e-3
     assert abs(metrics["balance_residual_over_dissipated"]) < 2e-3

@@ -7,7 +7,9 @@ marked *):
   wider than 40 mean particle diameters ends the deposit, X_front is the last particle before it.
 * X_rear: likewise walked backward with a gap of 7.5 mean diameters.
 * Lf = X_front - X_rear, the deposit length.
-* L = X_front - x of the upslope corner of the initial mass; F = atan(H / L), the Fahrboeschung.
+* L = X_front - x of the upslope corner of the initial mass; F = atan(H / L), the Fahrboeschung,
+  H the drop from that corner to the bed under X_front (on Figure 2's site: the corner's height
+  above the horizontal plane).
 * G = atan((y_Gi - y_Gf) / (x_Gf - x_Gi)), the travel angle of the centre of mass; G_f is the
   centre of the deposit's particles (X_rear <= x <= X_front; "the final deposit").
 * sigma: root-mean-square distance of the deposit's particles from their centre* (2-D,
@@ -27,6 +29,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from pydem_edu.errors import InputError
+from pydem_edu.topography import surface_height
 from pydem_edu.walls import Wall, WallArrays
 
 
@@ -34,9 +38,9 @@ def gap_rule_extent(x: np.ndarray, gap: float) -> tuple[float, float]:
     """(first, last) x reached walking from the median point until a gap wider than ``gap``."""
     xs = np.sort(np.asarray(x, dtype=float))
     if xs.size == 0:
-        raise ValueError("gap_rule_extent needs at least one particle")
+        raise InputError("gap_rule_extent needs at least one particle")
     if gap <= 0:
-        raise ValueError(f"gap = {gap!r} m must be > 0")
+        raise InputError(f"gap = {gap!r} m must be > 0")
     start = xs.size // 2
     wide = np.flatnonzero(np.diff(xs) > gap)  # gap k lies between xs[k] and xs[k + 1]
     ahead = wide[wide >= start]
@@ -141,7 +145,7 @@ def deposit_metrics(
         X_front=x_front,
         X_rear=x_rear,
         L=runout,
-        F=math.degrees(math.atan2(float(corner[1]), runout)),
+        F=math.degrees(math.atan2(float(corner[1]) - surface_height(bed, x_front), runout)),
         G=travel_angle(initial_centre, final_centre),
         sigma=sigma,
         Lf=x_front - x_rear,

@@ -46,7 +46,7 @@ def avalanche_snapshots(frames: Mapping[str, list], radii: np.ndarray, walls: Se
     handles.append(Patch(fill=False, edgecolor="k", ls="--", label=f"{window.width:g} m window"))
     every = np.vstack([frames["centres"][k] for k in picks])
     ax.set_xlim(float(every[:, 0].min()) - 20.0, float(every[:, 0].max()) + 40.0)
-    ax.set_ylim(-15.0, float(every[:, 1].max()) + 20.0)
+    ax.set_ylim(float(every[:, 1].min()) - 15.0, float(every[:, 1].max()) + 20.0)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

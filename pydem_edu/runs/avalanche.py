@@ -7,7 +7,8 @@ write into ``out``:
   zeta; N_c), the paper's values beside them when the scenario is a Table 2 model, the stop
   reason, the packing report, the energy ledger and the wall times.  SI units, angles in deg.
 * ``timeseries.csv`` -- every ``sample_interval``: energies, frictional work rate (Figure 5), front
-  and rear, mean speed, number of contacts.
+  and rear, mean speed, number of contacts, particles in the flow window (when the flow passes
+  it: a choice of ``flow_time`` for a site of your own).
 * ``profile.csv`` -- the velocity profile in the 20 m window at t_s.
 * ``final_state.npz`` -- the discs (centres, radii, velocities, particle index) at the end.
 * ``vtk/`` -- one ``.vtu`` per frame and ``frames.vtu.series`` (ParaView).
@@ -49,7 +50,7 @@ from types import FrameType
 
 import numpy as np
 
-from pydem_edu.errors import InputFileError, SimulationError
+from pydem_edu.errors import InputError, InputFileError, SimulationError
 from pydem_edu.io.files import require_directory_path, write_csv, write_json
 from pydem_edu.measure.deposit import deposit_metrics, gap_rule_extent
 from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
@@ -58,7 +59,7 @@ from pydem_edu.progress import ProgressBar
 from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
 from pydem_edu.runs.outputs import log_line, machine, new_frames, take_frame, write_final_state, write_vtk_frames
 from pydem_edu.runs.rest import DepositAtRest
-from pydem_edu.scenarios.avalanche import AvalancheScenario, PreparedAvalanche, pack, prepare
+from pydem_edu.scenarios.avalanche import AvalancheParameters, PreparedAvalanche, pack, prepare
 from pydem_edu.simulation import Simulation
 
 #: the metrics compared with Table 2, in the order of the table
@@ -106,6 +107,7 @@ def _sample(prepared: PreparedAvalanche, record: RunRecord) -> None:
         "centre_x_m": float(np.average(view.position[:, 0], weights=view.mass)),
         "centre_y_m": float(np.average(view.position[:, 1], weights=view.mass)),
         "contacts": len(contacts),
+        "window_particles": int(np.count_nonzero(record.window.contains(view.position))),
         "max_overlap_fraction": float(np.max(contacts.overlap / sim.discs.radius[contacts.disc_a])) if len(contacts) else 0.0,
         "kinetic_J": e.kinetic, "gravitational_J": e.gravitational,
         "strain_J": e.strain_normal + e.strain_shear + e.strain_bond,
@@ -140,7 +142,7 @@ def _flow_snapshot(prepared: PreparedAvalanche, record: RunRecord) -> None:
                            "radius": view.radius[inside], "profile": profile}
 
 
-def at_rest(record: RunRecord, scenario: AvalancheScenario) -> bool:
+def at_rest(record: RunRecord, scenario: AvalancheParameters) -> bool:
     """The stopping criterion of the module docstring, on the samples recorded so far."""
     rule = DepositAtRest(window=scenario.rest_window, speed=scenario.rest_speed, centre_tolerance=record.mean_diameter,
                          earliest=max(scenario.rest_window, 1.0) + 1.0)  # not in the first seconds after release
@@ -187,7 +189,7 @@ class DeferredCtrlC:
 
 
 def run_avalanche(
-    scenario: AvalancheScenario,
+    scenario: AvalancheParameters,
     out: str | Path,
     *,
     cache_dir: str | Path | None = None,
@@ -211,7 +213,7 @@ def run_avalanche(
         if saved_fields != requested_fields:
             differences = ", ".join(f"{key} = {saved_fields[key]!r} there, {requested_fields[key]!r} here"
                                     for key in saved_fields if saved_fields[key] != requested_fields[key])
-            raise ValueError(f"{checkpoint} belongs to another scenario: {prepared.scenario.name!r}, not this run's "
+            raise InputError(f"{checkpoint} belongs to another scenario: {prepared.scenario.name!r}, not this run's "
                              f"{scenario.name!r} ({differences}); run without --resume, or with the same scenario")
         log_line(f"resuming {scenario.name} at t = {prepared.sim.time - record.release_time:.2f} s after release")
     else:
@@ -231,10 +233,7 @@ def run_avalanche(
             log(f"{scenario.name}: {sim}; settled in {prepared.settle_time:.2f} s (rms speed "
                 f"{prepared.settle_speed:.3g} m/s); releasing")
         view = particle_view(sim)
-        geometry = scenario.geometry
-        window = SlopeWindow.on_slope(scenario.slope_deg, geometry.corner, scenario.window_height_fraction
-                                      * scenario.corner_height, scenario.window_width,
-                                      depth=2.0 * scenario.box_thickness)
+        window = scenario.flow_window()
         record = RunRecord(release_time=sim.time, mean_diameter=2.0 * float(np.mean(sim.discs.radius)),
                            initial_centre=np.average(view.position, axis=0, weights=view.mass), window=window,
                            next_sample_step=sim.step_count + _steps_per_sample(scenario, sim))
@@ -306,7 +305,7 @@ def run_avalanche(
     return metrics
 
 
-def _steps_per_sample(scenario: AvalancheScenario, sim: Simulation) -> int:
+def _steps_per_sample(scenario: AvalancheParameters, sim: Simulation) -> int:
     """The steps from one sample of the time series to the next (``sample_interval``, at least one step)."""
     return max(1, round(scenario.sample_interval / sim.dt))
 
@@ -340,13 +339,11 @@ def _metrics(prepared: PreparedAvalanche, record: RunRecord, wall_prepare: float
     touching[view.disc_particle[contacts.disc_a]] = True
     touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
     deposit = deposit_metrics(view.position, view.radius, record.mean_diameter, record.initial_centre,
-                              prepared.corner, scenario.geometry.profile(scenario.bed), masses=view.mass,
+                              prepared.corner, scenario.bed_walls(), masses=view.mass,
                               thickness_mask=touching)
     ours = {**deposit.as_dict(), **(record.flow or {}), "N_c": len(view)}
     airborne = int(np.sum(~touching))
     paper = scenario.paper_results()
-    if paper is not None:
-        paper = {**paper, "N_c": {"A": 2762, "B": 1361, "C": 1735}[scenario.particle_type]}
     ledger = sim.energy.as_dict()
     dissipated = max(sim.energy.dissipated, 1e-300)
     return {
@@ -405,6 +402,6 @@ def _write_outputs(prepared: PreparedAvalanche, record: RunRecord, metrics: dict
             write_animation(out / "animation", record.frames["time"], record.frames["centres"], sim.discs.radius,
                             speeds, sim.walls, title=scenario.name,
                             xlim=(float(prepared.corner[0]) - 30.0, max(float(np.max(record.series["X_front_m"])) + 60.0, 50.0)),
-                            ylim=(-20.0, float(prepared.corner[1]) + 40.0))
+                            ylim=(scenario.bed_floor() - 20.0, float(prepared.corner[1]) + 40.0))
     write_json(out / "metrics.json", metrics)
 

@@ -3,15 +3,20 @@ the functions that turn it into a packed, settled simulation ready to release.
 
 Procedure (paper section 3; docs/paper-notes.md, stiffness and section 3 geometry):
 
-1. Fill the trapezoidal box (Figure 2) with particles of type A, B or C by REDF
+1. Fill the release region (Figure 2's trapezoidal box) with particles of type A, B or C by REDF
    (:func:`pydem_edu.packing.redf_pack`) at the asked porosity and dispersity.
-2. Build the simulation: the profile (45 deg plane, arc, horizontal plane) and the box walls,
+2. Build the simulation: the bed (45 deg plane, arc, horizontal plane) and the box walls,
    particle contacts ``normal_law(CRd) + Coulomb`` with phi_m, bed contacts
    ``normal_law(CRs) + Coulomb`` with delta, gravity, no damping.
 3. Settle under gravity inside the box (with Cundall damping ``settle_damping``, a preparation
    step only) until the mean particle speed is below ``settle_speed`` or ``max_settle_time``.
 4. Delete the box walls (release), switch damping to ``damping_chi`` (0: none, the paper's
    choice) and run; the run ends at rest (:mod:`pydem_edu.runs.avalanche`).
+
+The parameters of the flowing mass (:class:`AvalancheParameters`) are separate from the site:
+:class:`AvalancheScenario` is the paper's Figure 2, and
+:class:`~pydem_edu.scenarios.profile.ProfileScenario` the same procedure on a profile of your own;
+``pack``, ``build`` and ``prepare`` below, and the driver, serve both.
 
 Every field is a keyword of the dataclass, validated at construction; ``to_toml`` writes a file
 a user can copy and edit, ``from_toml`` reads it back (unknown keys are refused with the valid
@@ -38,15 +43,15 @@ from contact_laws.registry import make as make_law
 from pydem_edu import timestep
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping, NoDamping
-from pydem_edu.errors import PreflightError
+from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.materials import Material
-from pydem_edu.measure.flow import rms_speed
+from pydem_edu.measure.flow import SlopeWindow, rms_speed
 from pydem_edu.packing.redf import Packing, redf_pack
-from pydem_edu.scenarios.banton2009 import TABLE2, Section3Geometry, preset
+from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
-from pydem_edu.walls import Segment
+from pydem_edu.walls import Segment, Wall
 
 #: the paper's particle types (section 3.2, Figure 3) at nominal size [m]
 PARTICLE_TYPES = {
@@ -65,8 +70,19 @@ NORMAL_LAWS = ("hysteretic_cr", "walton_braun", "linear_dashpot")
 
 
 @dataclass(frozen=True)
-class AvalancheScenario:
-    """One section 3 avalanche.  Lengths m, angles deg, times s, speeds m/s, stiffness N/m, density kg/m^3.
+class AvalancheParameters:
+    """Everything of a section 3 avalanche but where it runs: the particles, their contacts, the
+    packing, the procedure, the stopping rule and the measurements.  Lengths m, angles deg, times s,
+    speeds m/s, stiffness N/m, density kg/m^3.
+
+    The site (the bed, the release mass, where the flow is measured) is a subclass's:
+    :class:`AvalancheScenario` (the paper's Figure 2) and
+    :class:`~pydem_edu.scenarios.profile.ProfileScenario` (a profile of your own).  A site provides
+    ``release_region()`` (the corners of the region packed), ``bed_walls()`` (the ground, one surface), ``end_stop()``
+    (a wall at the far end of the run-out), ``release_walls()`` (the walls that hold the mass until
+    release), ``runout_origin`` (the release's upslope base corner, the origin of L and the top
+    of F's drop), ``flow_window()`` (the 20 m window of Figure 6) and ``site_keys()`` (what the
+    packing depends on beyond these parameters).
 
     Parameters (Table 2): ``particle_type`` "A" | "B" | "C"; ``phi_m`` interparticle and
     ``delta`` substratum friction angles; ``CRd``, ``CRs`` coefficients of rebound between
@@ -79,7 +95,7 @@ class AvalancheScenario:
     Materials (Table 1; docs/paper-notes.md, stiffness): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
     ``ks_bed`` (substratum).  Packing: ``porosity``, ``dispersity``, ``particle_scale`` (every
     particle size times this; the quick version uses 3: nine times fewer, coarser particles in
-    the same geometry), ``seed``.  Geometry: see :class:`Section3Geometry`.  Procedure:
+    the same geometry), ``seed``.  Procedure:
     ``settle_damping``, ``settle_speed``, ``max_settle_time``; ``damping_chi`` Cundall damping
     after release (0 = none).  Stopping: at rest when, over ``rest_window`` s, the median speed of
     the deposit's particles stays below ``rest_speed`` and its centre of mass moves less than
@@ -109,7 +125,7 @@ class AvalancheScenario:
     kind: ClassVar[str] = "avalanche"
     quick_changes: ClassVar[dict[str, object]] = QUICK
 
-    name: str = "model3"
+    name: str = "avalanche"
     particle_type: str = "C"
     phi_m: float = 25.0
     delta: float = 25.0
@@ -126,13 +142,6 @@ class AvalancheScenario:
     dispersity: float = 0.3
     particle_scale: float = 1.0
     seed: int = 0
-    slope_deg: float = 45.0
-    arc_radius: float = 45.0
-    corner_height: float = 364.6
-    box_length: float = 86.7
-    box_thickness: float = 17.3
-    box_angle_deg: float = 30.0
-    flat_length: float = 2000.0
     settle_damping: float = 0.7
     settle_speed: float = 0.02
     max_settle_time: float = 6.0
@@ -151,36 +160,33 @@ class AvalancheScenario:
 
     def __post_init__(self) -> None:
         if self.particle_type not in PARTICLE_TYPES:
-            raise ValueError(f"particle_type = {self.particle_type!r}; allowed: {', '.join(PARTICLE_TYPES)}")
+            raise InputError(f"particle_type = {self.particle_type!r}; allowed: {', '.join(PARTICLE_TYPES)}")
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
         if self.type_c_body not in ("clump", "cluster"):
-            raise ValueError(f"type_c_body = {self.type_c_body!r}; allowed: 'clump', 'cluster'")
+            raise InputError(f"type_c_body = {self.type_c_body!r}; allowed: 'clump', 'cluster'")
         if self.normal_law not in NORMAL_LAWS:
             close = difflib.get_close_matches(self.normal_law, NORMAL_LAWS, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"normal_law = {self.normal_law!r}{hint}; allowed: {', '.join(NORMAL_LAWS)}")
+            raise InputError(f"normal_law = {self.normal_law!r}{hint}; allowed: {', '.join(NORMAL_LAWS)}")
         if self.slip_limit_force not in SLIP_LIMIT_FORCES:
-            raise ValueError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
+            raise InputError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         for name in ("phi_m", "delta"):
             require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
         for name in ("CRd", "CRs"):
             require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
-        for name in ("density", "kn", "ks", "kn_bed", "ks_bed", "particle_scale", "arc_radius", "corner_height",
-                     "box_length", "box_thickness", "flat_length", "settle_speed", "max_settle_time", "rest_speed",
-                     "rest_window", "max_duration", "flow_time", "window_width", "sample_interval", "frame_interval"):
+        for name in ("density", "kn", "ks", "kn_bed", "ks_bed", "particle_scale", "settle_speed", "max_settle_time",
+                     "rest_speed", "rest_window", "max_duration", "flow_time", "window_width", "sample_interval",
+                     "frame_interval"):
             require_positive(name, getattr(self, name))
         require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
         require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
         require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
-        require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
-        require_in_range("box_angle_deg", self.box_angle_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False,
-                         unit="deg")
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("damping_chi", self.damping_chi, 0.0, 1.0, high_inclusive=False)
         require_in_range("window_height_fraction", self.window_height_fraction, 0.0, 1.0, low_inclusive=False,
                          high_inclusive=False)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise ValueError(f"seed = {self.seed!r} must be an integer")
+            raise InputError(f"seed = {self.seed!r} must be an integer")
         self._check_stiffness()
 
     def _check_stiffness(self) -> None:
@@ -204,41 +210,10 @@ class AvalancheScenario:
                 f"{limit:g} radii).  The smallest workable stiffness is kn = kn_bed = {needed:.3g} N/m; the printed "
                 "Table 1 value 1.5e3 N/m is unusable (docs/paper-notes.md, stiffness)")
 
-    # ------------------------------------------------------------------ construction
-    @classmethod
-    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> AvalancheScenario:
-        """The Table 2 model ``name`` ("model1" ... "model15", "model8b"); ``quick``: the QUICK changes."""
-        row = preset(name)
-        values: dict[str, object] = {"name": row.name, "particle_type": row.particle_type, "phi_m": row.phi_m,
-                                     "delta": row.delta, "CRd": row.CRd, "CRs": row.CRs}
-        if quick:
-            values.update(QUICK)
-        values.update(changes)
-        return cls(**values)  # type: ignore[arg-type]
-
-    @classmethod
-    def presets(cls) -> tuple[str, ...]:
-        """The Table 2 models: "model1" ... "model15", "model8b"."""
-        return tuple(TABLE2)
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> AvalancheScenario:
-        """Read a scenario file (:mod:`pydem_edu.scenarios.files`); ``preset = "modelN"`` starts from a preset."""
-        return scenario_from_file(cls, path)
-
-    def to_toml(self) -> str:
-        """The scenario as a TOML file (every key, with its unit in a comment)."""
-        return scenario_to_toml(self, ["pydem-edu avalanche scenario (Banton et al. 2009, section 3); edit and run with",
-                                       "  pydem-edu run THIS_FILE.toml --out DIR"], _UNITS)
-
-    def replace(self, **changes: object) -> AvalancheScenario:
+    # ------------------------------------------------------------------ common parts
+    def replace(self, **changes: object) -> AvalancheParameters:
+        """A changed copy, validated again."""
         return replace(self, **changes)  # type: ignore[arg-type]
-
-    # ------------------------------------------------------------------ derived parts
-    @property
-    def geometry(self) -> Section3Geometry:
-        return Section3Geometry(self.slope_deg, self.arc_radius, self.corner_height, self.box_length,
-                                self.box_thickness, self.box_angle_deg, flat_length=self.flat_length)
 
     @property
     def shape(self) -> ParticleShape:
@@ -266,23 +241,128 @@ class AvalancheScenario:
                 ContactModel(normal(self.CRs), Coulomb(), slip_limit_force=slip))
 
     def packing_key(self) -> str:
-        """A hash of what the packing depends on (to reuse one packing across models)."""
-        keys = ("particle_type", "type_c_body",
-                "density", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
-                "arc_radius", "corner_height", "box_length", "box_thickness", "box_angle_deg")
-        text = json.dumps({k: getattr(self, k) for k in keys}, sort_keys=True)
+        """A hash of what the packing depends on (to reuse one packing across models): these
+        parameters and the site's (``site_keys``)."""
+        keys = ("particle_type", "type_c_body", "density", "kn", "ks", "porosity", "dispersity", "particle_scale",
+                "seed")
+        text = json.dumps({**{k: getattr(self, k) for k in keys}, **self.site_keys()}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
     def paper_results(self) -> dict[str, float] | None:
-        """Table 2's results for this model, if it is one of the 16 with the paper's parameters."""
+        """The paper's results for this scenario, where it has them (None here)."""
+        return None
+
+    def site_keys(self) -> dict[str, object]:
+        raise NotImplementedError(f"{type(self).__name__} has no site (use AvalancheScenario or ProfileScenario)")
+
+    def bed_floor(self) -> float:
+        """The lowest height [m] of the bed (for plot limits)."""
+        return float(min(wall.sample().min(axis=0)[1] for wall in self.bed_walls()))
+
+
+@dataclass(frozen=True)
+class AvalancheScenario(AvalancheParameters):
+    """One section 3 avalanche on the paper's Figure 2 site: every parameter of
+    :class:`AvalancheParameters`, and the geometry of :class:`Section3Geometry` (slope_deg, arc_radius,
+    corner_height H, box_length Li, box_thickness Ti, box_angle_deg beta, flat_length; m and deg).
+    The presets are Table 2's models."""
+
+    name: str = "model3"
+    slope_deg: float = 45.0
+    arc_radius: float = 45.0
+    corner_height: float = 364.6
+    box_length: float = 86.7
+    box_thickness: float = 17.3
+    box_angle_deg: float = 30.0
+    flat_length: float = 2000.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("arc_radius", "corner_height", "box_length", "box_thickness", "flat_length"):
+            require_positive(name, getattr(self, name))
+        require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
+        require_in_range("box_angle_deg", self.box_angle_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False,
+                         unit="deg")
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> AvalancheScenario:
+        """The Table 2 model ``name`` ("model1" ... "model15", "model8b"); ``quick``: the QUICK changes."""
+        row = preset(name)
+        values: dict[str, object] = {"name": row.name, "particle_type": row.particle_type, "phi_m": row.phi_m,
+                                     "delta": row.delta, "CRd": row.CRd, "CRs": row.CRs}
+        if quick:
+            values.update(QUICK)
+        values.update(changes)
+        return cls(**values)  # type: ignore[arg-type]
+
+    @classmethod
+    def presets(cls) -> tuple[str, ...]:
+        """The Table 2 models: "model1" ... "model15", "model8b"."""
+        return tuple(TABLE2)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> AvalancheScenario:
+        """Read a scenario file (:mod:`pydem_edu.scenarios.files`); ``preset = "modelN"`` starts from a preset."""
+        return scenario_from_file(cls, path)
+
+    def to_toml(self) -> str:
+        """The scenario as a TOML file (every key, with its unit in a comment)."""
+        return scenario_to_toml(self, ["pydem-edu avalanche scenario (Banton et al. 2009, section 3); edit and run with",
+                                       "  pydem-edu run THIS_FILE.toml --out DIR"], UNITS)
+
+    # ------------------------------------------------------------------ the site
+    @property
+    def geometry(self) -> Section3Geometry:
+        return Section3Geometry(self.slope_deg, self.arc_radius, self.corner_height, self.box_length,
+                                self.box_thickness, self.box_angle_deg, flat_length=self.flat_length)
+
+    def site_keys(self) -> dict[str, object]:
+        return {k: getattr(self, k) for k in ("slope_deg", "arc_radius", "corner_height", "box_length",
+                                              "box_thickness", "box_angle_deg")}
+
+    def release_region(self) -> np.ndarray:
+        """The trapezoidal box (4, 2) [m], counter-clockwise from the upslope base corner."""
+        return self.geometry.box_polygon()
+
+    def bed_walls(self) -> list[Wall]:
+        """Slope -> arc -> flat, one-sided (the substratum)."""
+        return self.geometry.profile(self.bed)
+
+    def end_stop(self) -> Wall:
+        """A vertical stop at the end of the flat, ten times the release height tall: discs that roll or
+        bounce for ever (CR = 1) stay in the domain.  (With CR = 1 a grain can take energy from the
+        others in collisions and then bounce on the flat without losing any; one, model 7 seed 2,
+        bounced 445 m high, over a stop of the release height, 399 m, and stopped the run at
+        x = 2280 m.)"""
+        top = 10.0 * (self.corner_height + 2.0 * self.box_thickness)
+        return Segment((self.flat_length, top), (self.flat_length, 0.0), self.bed, side="right")  # free: x < far
+
+    def release_walls(self) -> list[Wall]:
+        """The box's three walls above the slope (downslope side, top, upslope side)."""
+        return self.geometry.box_walls(self.bed)
+
+    @property
+    def runout_origin(self) -> np.ndarray:
+        """The box's upslope base corner (x, H) [m]."""
+        return self.geometry.corner
+
+    def flow_window(self) -> SlopeWindow:
+        """The 20 m window on the slope at window_height_fraction of H, two box thicknesses deep."""
+        return SlopeWindow.on_slope(self.slope_deg, self.geometry.corner, self.window_height_fraction
+                                    * self.corner_height, self.window_width, depth=2.0 * self.box_thickness)
+
+    def paper_results(self) -> dict[str, float] | None:
+        """Table 2's results for this model, if it is one of the 16 with the paper's parameters
+        (and N_c, the paper's particle count)."""
         row = TABLE2.get(self.name)
         if row is None or (row.particle_type, row.phi_m, row.delta, row.CRd, row.CRs) != (
                 self.particle_type, self.phi_m, self.delta, self.CRd, self.CRs):
             return None
-        return dict(row.paper)
+        return {**row.paper, "N_c": PAPER_PARTICLE_COUNTS[self.particle_type]}
 
 
-_UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks": "N/m", "kn_bed": "N/m",
+UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks": "N/m", "kn_bed": "N/m",
           "ks_bed": "N/m", "slope_deg": "deg", "arc_radius": "m", "corner_height": "m (H)", "box_length": "m (Li)",
           "box_thickness": "m (Ti)", "box_angle_deg": "deg (beta)", "flat_length": "m", "settle_speed": "m/s",
           "max_settle_time": "s", "rest_speed": "m/s", "rest_window": "s", "max_duration": "s after release",
@@ -297,12 +377,13 @@ _UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks"
 
 
 # ---------------------------------------------------------------------- building the run
-def pack(scenario: AvalancheScenario, cache_dir: str | Path | None = None, progress=None) -> Packing:
-    """The REDF packing of the scenario's box; reused from ``cache_dir`` when it holds one for the same key."""
+def pack(scenario: AvalancheParameters, cache_dir: str | Path | None = None, progress=None) -> Packing:
+    """The REDF packing of the scenario's release polygon; reused from ``cache_dir`` when it holds one for
+    the same key."""
     path = Path(cache_dir) / f"packing-{scenario.particle_type}-{scenario.packing_key()}.npz" if cache_dir else None
     if path is not None and path.exists():
         return Packing.load(path)
-    packing = redf_pack(scenario.geometry.box_polygon(), scenario.shape, scenario.rock, porosity=scenario.porosity,
+    packing = redf_pack(scenario.release_region(), scenario.shape, scenario.rock, porosity=scenario.porosity,
                         dispersity=scenario.dispersity, seed=scenario.seed, wall_material=scenario.bed,
                         progress=progress)
     if path is not None:
@@ -313,10 +394,10 @@ def pack(scenario: AvalancheScenario, cache_dir: str | Path | None = None, progr
 
 @dataclass
 class PreparedAvalanche:
-    """A simulation settled in its box, and what the measurements need to know about it."""
+    """A simulation settled behind its release walls, and what the measurements need to know about it."""
 
     sim: Simulation
-    scenario: AvalancheScenario
+    scenario: AvalancheParameters
     packing: Packing
     box_walls: list[int]
     corner: np.ndarray
@@ -324,33 +405,26 @@ class PreparedAvalanche:
     settle_speed: float
 
 
-def build(scenario: AvalancheScenario, packing: Packing) -> tuple[Simulation, list[int]]:
-    """The simulation of the packed box on the slope (box walls still in place), and the box walls' indices."""
-    geometry = scenario.geometry
+def build(scenario: AvalancheParameters, packing: Packing) -> tuple[Simulation, list[int]]:
+    """The simulation of the packed mass on its bed (release walls still in place), and the release
+    walls' indices."""
     particle_model, wall_model = scenario.contact_models()
     bodies = packing.make_bodies(scenario.rock, bond=particle_model.bond)
-    profile = geometry.profile(scenario.bed)
-    # a stop at the far end of the run-out: discs that roll or bounce for ever (CR = 1) stay in the
-    # domain.  Ten times the release height: with CR = 1 a grain can take energy from the others in
-    # collisions and then bounce on the flat without losing any; one (model 7, seed 2) bounced 445 m
-    # high, over a stop of the release height (399 m), and stopped the run at x = 2280 m
-    far = scenario.flat_length
-    top = 10.0 * (scenario.corner_height + 2.0 * scenario.box_thickness)
-    profile.append(Segment((far, top), (far, 0.0), scenario.bed, side="right"))  # free side: x < far
-    box = geometry.box_walls(scenario.bed)
+    bed = [*scenario.bed_walls(), scenario.end_stop()]
+    box = scenario.release_walls()
     # Verlet skin of one mean disc radius (the engine's default since 2026-12-15; it was 0.4): grains
     # at 50 m/s cross 0.2 radii in a few steps, and with 0.4 the neighbour list was rebuilt every
     # ~10 steps (quick model 3: 23 % less wall time with 1.0 than with 0.4; the results do not
     # depend on it)
     skin = 1.0 * float(np.mean(packing.scales)) * float(np.mean([r for _, _, r in packing.shape.discs]))
-    sim = Simulation(bodies, profile + box, particle_model=particle_model, wall_model=wall_model,
+    sim = Simulation(bodies, bed + box, particle_model=particle_model, wall_model=wall_model,
                      damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
                      max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety, skin=skin)
-    return sim, list(range(len(profile), len(profile) + len(box)))
+    return sim, list(range(len(bed), len(bed) + len(box)))
 
 
-def prepare(scenario: AvalancheScenario, packing: Packing, progress: bool = False) -> PreparedAvalanche:
-    """Build and settle under gravity in the box (step 3 of the module docstring)."""
+def prepare(scenario: AvalancheParameters, packing: Packing, progress: bool = False) -> PreparedAvalanche:
+    """Build and settle under gravity behind the release walls (step 3 of the module docstring)."""
     sim, box_walls = build(scenario, packing)
     sim.damping = CundallLocalDamping(scenario.settle_damping)
     check = max(1, round(0.05 / sim.dt))
@@ -358,4 +432,4 @@ def prepare(scenario: AvalancheScenario, packing: Packing, progress: bool = Fals
             max_duration=scenario.max_settle_time, progress=progress)
     settle_speed = rms_speed(sim)
     sim.damping = CundallLocalDamping(scenario.damping_chi) if scenario.damping_chi > 0 else NoDamping()
-    return PreparedAvalanche(sim, scenario, packing, box_walls, scenario.geometry.corner, sim.time, settle_speed)
+    return PreparedAvalanche(sim, scenario, packing, box_walls, scenario.runout_origin, sim.time, settle_speed)

@@ -25,7 +25,7 @@ from collections.abc import Iterable
 from dataclasses import asdict, fields
 from pathlib import Path
 
-from pydem_edu.errors import PreflightError, UnknownNameError
+from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.io.inputs import read_toml
 
 #: keys of a [scenario] table that are not fields of the dataclass
@@ -46,13 +46,31 @@ def field_types(scenario_class: type) -> dict[str, type]:
     return result
 
 
+def describe_type(kind: object) -> str:
+    """How a value of ``kind`` is written in a file, for error messages ("a number", "a list of numbers")."""
+    if typing.get_origin(kind) is tuple:
+        item = describe_type(typing.get_args(kind)[0])
+        plural = {"a number": "numbers", "an integer": "integers", "a string": "strings"}.get(item)
+        return f"a list of {plural or item.replace('a list', 'lists', 1)}"
+    return _EXPECTED.get(kind, getattr(kind, "__name__", str(kind)))
+
+
 def coerce_value(name: str, value: object, kind: type, where: str) -> object:
-    """``value`` as a ``kind`` (an integer is a float too); ValueError naming ``where``, the key and the type."""
+    """``value`` as a ``kind`` (an integer is a float too; a list is a ``tuple[X, ...]`` of coerced
+    items); ValueError naming ``where``, the key and the type."""
+    if typing.get_origin(kind) is tuple:
+        if not isinstance(value, list | tuple):
+            raise InputError(f"{where}: {name} = {value!r} must be {describe_type(kind)}")
+        item = typing.get_args(kind)[0]
+        try:
+            return tuple(coerce_value(name, v, item, where) for v in value)
+        except InputError:
+            raise InputError(f"{where}: {name} = {value!r} must be {describe_type(kind)}") from None
     if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
         return float(value)
     if isinstance(value, kind) and not (kind is int and isinstance(value, bool)):
         return value
-    raise ValueError(f"{where}: {name} = {value!r} must be {_EXPECTED.get(kind, kind.__name__)}")
+    raise InputError(f"{where}: {name} = {value!r} must be {describe_type(kind)}")
 
 
 def check_names(names: Iterable[str], valid: Iterable[str], where: str, what: str = "parameter") -> None:
@@ -74,17 +92,28 @@ def scenario_to_toml(scenario: object, header: Iterable[str], units: dict[str, s
         if value is None:  # a field whose default is derived (e.g. from the material): left out
             lines.append(f"# {key} = (derived)" + (f"  # {units[key]}" if key in units else ""))
             continue
-        if isinstance(value, str):
-            text = json.dumps(value)
-        elif isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, float):
-            text = repr(value)
-        else:
-            text = str(value)
         unit = units.get(key, "")
-        lines.append(f"{key} = {text}" + (f"  # {unit}" if unit else ""))
+        comment = f"  # {unit}" if unit else ""
+        if isinstance(value, tuple) and value and isinstance(value[0], tuple):  # rows: one per line
+            lines.append(f"{key} = [{comment}")
+            lines += [f"    {_toml_value(row)}," for row in value]
+            lines.append("]")
+        else:
+            lines.append(f"{key} = {_toml_value(value)}{comment}")
     return "\n".join(lines) + "\n"
+
+
+def _toml_value(value: object) -> str:
+    """``value`` (a string, bool, number or tuple of them) as TOML; floats by repr (they read back exactly)."""
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_toml_value(item) for item in value) + "]"
+    return str(value)
 
 
 def read_scenario_table(path: str | Path) -> dict:
@@ -92,7 +121,7 @@ def read_scenario_table(path: str | Path) -> dict:
     data = read_toml(path, "scenario file")
     table = data.get("scenario")
     if not isinstance(table, dict):
-        raise ValueError(f"{path}: a scenario file needs a [scenario] table (see `pydem-edu scenario model3`)")
+        raise InputError(f"{path}: a scenario file needs a [scenario] table (see `pydem-edu scenario model3`)")
     return dict(table)
 
 
@@ -103,7 +132,7 @@ def scenario_from_table(scenario_class: type, table: dict, where: str) -> object
     preset = table.pop("preset", None)
     quick = table.pop("quick", False)
     if not isinstance(quick, bool):
-        raise ValueError(f"{where}: quick = {quick!r} must be true or false")
+        raise InputError(f"{where}: quick = {quick!r} must be true or false")
     value_types = field_types(scenario_class)
     check_names(table, value_types, where, "scenario key")
     table = {key: coerce_value(key, value, value_types[key], where) for key, value in table.items()}
@@ -113,10 +142,8 @@ def scenario_from_table(scenario_class: type, table: dict, where: str) -> object
         return scenario_class(**({**scenario_class.quick_changes, **table} if quick else table))
     except UnknownNameError as error:  # a preset name
         raise UnknownNameError(f"{where}: {error.args[0]}") from None
-    except PreflightError as error:
-        raise PreflightError(f"{where}: {error}") from None
-    except (ValueError, TypeError) as error:  # a value out of its range, named by the scenario's check
-        raise ValueError(f"{where}: {error}") from None
+    except InputError as error:  # a value out of its range, named by the scenario's check (same type)
+        raise type(error)(f"{where}: {error}") from None
 
 
 def scenario_from_file(scenario_class: type, path: str | Path) -> object:
@@ -125,5 +152,5 @@ def scenario_from_file(scenario_class: type, path: str | Path) -> object:
     table = read_scenario_table(path)
     kind = table.get("kind", "avalanche")
     if kind != scenario_class.kind:
-        raise ValueError(f"{path}: kind = {kind!r}; {scenario_class.__name__} reads {scenario_class.kind} scenario files")
+        raise InputError(f"{path}: kind = {kind!r}; {scenario_class.__name__} reads {scenario_class.kind} scenario files")
     return scenario_from_table(scenario_class, table, str(path))

@@ -22,8 +22,8 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import ClassVar, Protocol
 
-from pydem_edu.errors import UnknownNameError
-from pydem_edu.scenarios.files import read_scenario_table, scenario_from_table
+from pydem_edu.errors import InputError, UnknownNameError
+from pydem_edu.scenarios.files import read_scenario_table
 
 ENTRY_POINT_GROUP = "pydem_edu.scenario_kinds"
 
@@ -63,12 +63,14 @@ SCENARIO_MEMBERS = ("kind", "quick_changes", "presets", "from_preset", "from_tom
 class ScenarioKind:
     """One kind of scenario: ``name``, ``scenario_class`` and ``runner``, the dotted path
     ``"module:function"`` of ``run(scenario, out, *, cache_dir, progress, vtk, animation) -> metrics``
-    (None: the kind has no single-run driver yet; its own command runs it), and a one-line ``summary``."""
+    (None: the kind has no single-run driver yet; its own command runs it), a one-line ``summary``, and
+    ``resumable``: the runner also takes ``resume`` (Ctrl-C leaves a checkpoint that ``--resume`` continues)."""
 
     name: str
     scenario_class: type
     runner: str | None
     summary: str
+    resumable: bool = False
 
     def presets(self) -> Sequence[str]:
         return self.scenario_class.presets()
@@ -76,7 +78,7 @@ class ScenarioKind:
     def run_function(self) -> Callable[..., dict]:
         """The runner, imported on first use (the drivers import plotting and I/O)."""
         if self.runner is None:
-            raise ValueError(f"a {self.name} scenario has no `pydem-edu run` driver yet; see `pydem-edu --help`")
+            raise InputError(f"a {self.name} scenario has no `pydem-edu run` driver yet; see `pydem-edu --help`")
         module, function = self.runner.split(":")
         return getattr(importlib.import_module(module), function)
 
@@ -151,7 +153,7 @@ def kind_of(name: str, directory: Path | None = None) -> ScenarioKind:
         table = read_scenario_table(path)
         kind = table.get("kind", "avalanche")
         if not isinstance(kind, str):
-            raise ValueError(f"{path}: kind = {kind!r} must be a string ({', '.join(sorted(scenario_kinds()))})")
+            raise InputError(f"{path}: kind = {kind!r} must be a string ({', '.join(sorted(scenario_kinds()))})")
         try:
             return scenario_kind(kind)
         except UnknownNameError as error:
@@ -172,7 +174,7 @@ def load_scenario(name: str, quick: bool = False, directory: Path | None = None,
     cls = kind.scenario_class
     if str(name).endswith(".toml"):
         path = _file_path(name, directory)
-        scenario = scenario_from_table(cls, read_scenario_table(path), str(path))
+        scenario = cls.from_toml(path)  # the kind reads its own file (and any keys only files have)
         if quick or changes:
             scenario = scenario.replace(**({**cls.quick_changes, **changes} if quick else changes))
         return scenario
@@ -182,14 +184,17 @@ def load_scenario(name: str, quick: bool = False, directory: Path | None = None,
 def _register_built_in_kinds() -> None:
     from pydem_edu.scenarios.avalanche import AvalancheScenario
     from pydem_edu.scenarios.chute import ChuteScenario
+    from pydem_edu.scenarios.profile import ProfileScenario
     from pydem_edu.scenarios.repose import ReposeScenario
 
     register_scenario_kind(ScenarioKind("avalanche", AvalancheScenario, "pydem_edu.runs.avalanche:run_avalanche",
-                                        "a section 3 rock avalanche (Table 2's models)"))
+                                        "a section 3 rock avalanche (Table 2's models)", resumable=True))
     register_scenario_kind(ScenarioKind("chute", ChuteScenario, "pydem_edu.runs.chute:run_chute",
                                         "a section 4 laboratory chute (experiments 87, 97, 117)"))
     register_scenario_kind(ScenarioKind("heap", ReposeScenario, "pydem_edu.runs.repose:run_heap",
                                         "a section 4.2 angle-of-repose heap (one packing seed)"))
+    register_scenario_kind(ScenarioKind("profile", ProfileScenario, "pydem_edu.runs.avalanche:run_avalanche",
+                                        "a section 3 avalanche on a topographic profile of your own", resumable=True))
 
 
 _register_built_in_kinds()
