@@ -37,6 +37,7 @@ nav:
   - "Reading the paper: gaps and choices": paper-notes.md
   - "Section 3: the 45° avalanche": section3.md
   - "Section 4: repose and chutes": section4.md
+  - "Your own slope, your own scenario kind": scenarios.md
   - Parameter sweeps: sweeps.md
   - Performance: performance.md
   - Results:
@@ -48,20 +49,22 @@ nav:
   - Tutorials:
       - 1 Contact laws: tutorials/01_contact_laws.py
       - 2 Bodies: tutorials/02_bodies.py
-      - 3 Particle shape: tutorials/03_particle_shape.py
-      - 4 Friction: tutorials/04_friction.py
-      - 5 Restitution: tutorials/05_restitution.py
-      - 6 Damping against restitution: tutorials/06_damping_against_restitution.py
-      - 7 Angle of repose: tutorials/07_angle_of_repose.py
-      - 8 Chute experiments: tutorials/08_chute_experiments.py
-      - 9 Your own contact law: tutorials/09_your_own_contact_law.py
+      - 3 Mechanics and measurements: tutorials/03_mechanics.py
+      - 4 Particle shape: tutorials/04_particle_shape.py
+      - 5 Friction: tutorials/05_friction.py
+      - 6 Restitution: tutorials/06_restitution.py
+      - 7 Damping against restitution: tutorials/07_damping_against_restitution.py
+      - 8 Angle of repose: tutorials/08_angle_of_repose.py
+      - 9 Chute experiments: tutorials/09_chute_experiments.py
+      - 10 Your own contact law: tutorials/10_your_own_contact_law.py
       - "Answers: tutorial 1": tutorials/answers/01_contact_laws.md
       - "Answers: tutorial 2": tutorials/answers/02_bodies.md
-      - "Answers: tutorial 3": tutorials/answers/03_particle_shape.md
-      - "Answers: tutorial 4": tutorials/answers/04_friction.md
-      - "Answers: tutorial 5": tutorials/answers/05_restitution.md
-      - "Answers: tutorial 6": tutorials/answers/06_damping_against_restitution.md
-      - "Answers: tutorial 7": tutorials/answers/07_angle_of_repose.md
-      - "Answers: tutorial 8": tutorials/answers/08_chute_experiments.md
-      - "Answers: tutorial 9": tutorials/answers/09_your_own_contact_law.md
+      - "Answers: tutorial 3": tutorials/answers/03_mechanics.md
+      - "Answers: tutorial 4": tutorials/answers/04_particle_shape.md
+      - "Answers: tutorial 5": tutorials/answers/05_friction.md
+      - "Answers: tutorial 6": tutorials/answers/06_restitution.md
+      - "Answers: tutorial 7": tutorials/answers/07_damping_against_restitution.md
+      - "Answers: tutorial 8": tutorials/answers/08_angle_of_repose.md
+      - "Answers: tutorial 9": tutorials/answers/09_chute_experiments.md
+      - "Answers: tutorial 10": tutorials/answers/10_your_own_contact_law.md
   - API reference: api.md

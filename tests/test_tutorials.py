@@ -26,7 +26,7 @@ def _cells(path: Path) -> list[tuple[str, str]]:
 
 @pytest.mark.parametrize("script", TUTORIALS, ids=[p.stem for p in TUTORIALS])
 def test_the_notebook_and_the_script_hold_the_same_cells(script):
-    """Edit either and run ``jupytext --sync tutorials/0*.py`` (JupyterLab with jupytext saves both)."""
+    """Edit either and run ``jupytext --sync tutorials/[0-9]*.py`` (JupyterLab with jupytext saves both)."""
     notebook = script.with_suffix(".ipynb")
     assert notebook.exists(), f"{notebook.name} is missing: jupytext --sync {script}"
     assert _cells(notebook) == _cells(script), f"{notebook.name} and {script.name} differ: jupytext --sync {script}"
@@ -69,9 +69,9 @@ def test_the_tutorials_write_into_the_repository_root_from_anywhere_inside_it(tm
     assert tutorial_output_directory() == tmp_path / "mine"
 
 
-FULL_FROM_RUNS = {"03_particle_shape": ["03_particle_shape.png"],
-                  "04_friction": ["04_friction.png", "04_friction_flows.png"],
-                  "05_restitution": ["05_restitution.png"]}
+FULL_FROM_RUNS = {"04_particle_shape": ["04_particle_shape.png"],
+                  "05_friction": ["05_friction.png", "05_friction_flows.png"],
+                  "06_restitution": ["06_restitution.png"]}
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Read back what ``run_avalanche`` wrote, for figures that compare several runs (tutorials 3-5).
+"""Read back what ``run_avalanche`` wrote, for figures that compare several runs (tutorials 4-6).
 
 A run directory holds ``metrics.json``, ``timeseries.csv``, ``profile.csv`` and
 ``final_state.npz`` (see ``pydem_edu.runs.avalanche``).  ``load_avalanche_run(directory)`` returns

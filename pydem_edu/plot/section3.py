@@ -1,7 +1,7 @@
 """Figures of the paper's section 3: snapshots with the 20 m window enlarged (Figures 4, 6, 8), the
 frictional work rate and the ledger in time (Figure 5), and deposit/flow parameters against the
 friction angle (Figure 7), and several finished runs side by side (``compare_runs_figure``: the
-full versions of tutorials 3-5).
+full versions of tutorials 4-6).
 """
 
 from __future__ import annotations

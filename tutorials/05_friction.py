@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 4 — Friction (paper §3.3, models 3–12, Figures 6 and 7)
+# # Tutorial 5 — Friction (paper §3.3, models 3–12, Figures 6 and 7)
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -26,14 +26,14 @@
 # * correct Heim's line for the curve at the foot of the slope, and tell a trend from the scatter
 #   of one packing (the exercises).
 #
-# **Prerequisites**: tutorials 2 (rolling against sliding) and 3 (the avalanche, its front and the
+# **Prerequisites**: tutorials 2 (rolling against sliding) and 4 (the avalanche, its front and the
 # shared runs of the full versions). Physics: Coulomb friction on an incline, and the work friction
 # does along a path.
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
 # with a background sweep: upper bounds):
 # quick version about 10 s, the exercises included; full version 40 min (models 4–12 and 8b, two
-# at a time, with model 3 reused from tutorial 3; measured on 2026-12-14, docs/results/tutorials.md).
+# at a time, with model 3 reused from tutorial 4; measured on 2026-12-14, docs/results/tutorials.md).
 #
 # Models 3 to 9 (and 8b) raise the interparticle friction φm and the bed friction δ together, from
 # 25° to 35°. Models 10 and 11 raise φm alone (30° and 35°, with δ = 25°); model 12 has φm = 35° and
@@ -58,7 +58,7 @@
 # Quick version (the default): the same friction sweep in `small_avalanche` (C-type pairs, a second
 # or two per friction angle). `PYDEM_EDU_FULL=1` runs the paper's models 3–12 and 8b through
 # `pydem-edu table2` (40 minutes on two cores, measured) and draws Figure 7 and the flows of Figure 6
-# from them; finished runs in `PYDEM_EDU_RUNS` are reused (tutorial 3 explains).
+# from them; finished runs in `PYDEM_EDU_RUNS` are reused (tutorial 4 explains).
 
 # %%
 import math
@@ -122,10 +122,10 @@ else:
     from pydem_edu.runs.table2 import run_table2
     from pydem_edu.scenarios.banton2009 import TABLE2
 
-    # shared with tutorials 3 and 5: a model one of them finished is reused (see tutorial 3)
+    # shared with tutorials 4 and 6: a model one of them finished is reused (see tutorial 4)
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
     names = [f"model{k}" for k in range(3, 13)] + ["model8b"]
-    run_table2(OUT / "04_table2", models=names, runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "05_table2", models=names, runs_dir=RUNS, reuse=True)
     runs = {name: load_avalanche_run(RUNS / name) for name in names}
     rows = []
     for name, run in runs.items():
@@ -168,7 +168,7 @@ else:
 #   between 28° and 29°). Our coordination number ζ stays at 0.02–0.16 where the paper's falls from
 #   2.4 (docs/section3.md).
 #
-# In the full version's flows figure (`04_friction_flows.png`), as in tutorial 3, the L of the
+# In the full version's flows figure (`05_friction_flows.png`), as in tutorial 4, the L of the
 # legend is measured from the box's upslope corner (x = −383.2 m), while the x axis starts at the
 # foot of the arc.
 
@@ -187,21 +187,21 @@ if QUICK:
     right.set_xlabel("phi_m = delta [deg]")
     right.set_ylabel("G [deg]")
     right.legend(fontsize=8)
-    figure.savefig(OUT / "04_friction.png", dpi=110)
-    print(f"figure: {OUT / '04_friction.png'}")
+    figure.savefig(OUT / "05_friction.png", dpi=110)
+    print(f"figure: {OUT / '05_friction.png'}")
 else:
     from pydem_edu.plot.section3 import compare_runs_figure, friction_sweep_figure
 
     figure = friction_sweep_figure(rows, title="Figure 7 at paper scale: C-type pairs, phi_m = delta, CRd = CRs = 1")
-    figure.savefig(OUT / "04_friction.png", dpi=110)
+    figure.savefig(OUT / "05_friction.png", dpi=110)
     shown = {"model 3: phi_m = delta = 25": "model3", "model 6: phi_m = delta = 28": "model6",
              "model 9: phi_m = delta = 35": "model9", "model 11: phi_m = 35, delta = 25": "model11",
              "model 12: phi_m = 35, delta = 30": "model12"}
     figure = compare_runs_figure({label: runs[name] for label, name in shown.items()},
                                  title="Friction, paper scale: the models of Figures 4c and 6a-d; "
                                        "L in the legend from the box's upslope corner, x from the foot of the arc")
-    figure.savefig(OUT / "04_friction_flows.png", dpi=110)
-    print(f"figures: {OUT / '04_friction.png'} (Figure 7), {OUT / '04_friction_flows.png'} (Figure 6); "
+    figure.savefig(OUT / "05_friction_flows.png", dpi=110)
+    print(f"figures: {OUT / '05_friction.png'} (Figure 7), {OUT / '05_friction_flows.png'} (Figure 6); "
           f"each model's own snapshots in {RUNS}")
 
 # %% [markdown]
@@ -209,7 +209,7 @@ else:
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
 # given, and must still hold for yours. Answers, with the numbers we measured:
-# `tutorials/answers/04_friction.md` (in the documentation site: Tutorials, Answers).
+# `tutorials/answers/05_friction.md` (in the documentation site: Tutorials, Answers).
 #
 # **Exercise 1 — a sliding block on the avalanche's path.** Heim's line says that a block sliding
 # from rest to rest has a travel angle G = δ, so that its centre travels H / tan δ for a drop H.

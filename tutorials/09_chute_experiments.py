@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 8 — The chute experiments 87, 97 and 117 (paper §4.3, Figures 9–12)
+# # Tutorial 9 — The chute experiments 87, 97 and 117 (paper §4.3, Figures 9–12)
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -22,7 +22,7 @@
 # * measure a flow's leading and trailing edges, its run-out and its ejected particles;
 # * read what the comparison can and cannot show when the chute's dimensions are not in the paper.
 #
-# **Prerequisites**: tutorials 1 (the hysteretic law with CRs = Re²), 6 (why no damping) and 7 (the
+# **Prerequisites**: tutorials 1 (the hysteretic law with CRs = Re²), 7 (why no damping) and 8 (the
 # materials and φm). Physics: a rebound ratio Re measured in the laboratory, and how a 2-D slice
 # stands for a 3-D flow.
 #
@@ -85,7 +85,7 @@ for name in ("exp87", "exp97", "exp117"):
           + ("; front held by the end stop" if ours["front_at_stop"] else ""))
 
 # %% [markdown]
-# What the paper reports, and what to look for in `08_exp*/chute.png` and the figure below:
+# What the paper reports, and what to look for in `09_exp*/chute.png` and the figure below:
 # experiment 87 reaches the horizontal plane after about 0.6 s and stops after about 1.44 s; 97,
 # on sandpaper, runs shorter, with an asymmetric deposit and many ejected particles; 117, glass
 # beads on a steeper incline, runs out furthest. Our glass discs roll on along the flat bed (a
@@ -99,7 +99,7 @@ for name in ("exp87", "exp97", "exp117"):
 # front that reaches it is held there, and its run-out is only a lower bound. A front that jumps back
 # is the gap rule at work: the few grains ahead have drifted more than 40 diameters from the rest,
 # and the front is then the mass's, not theirs. (Each experiment's own
-# `08_exp*/edges.png` has no experimental edges either, and does not mark the end stop.)
+# `09_exp*/edges.png` has no experimental edges either, and does not mark the end stop.)
 
 # %%
 figure = edges_comparison(results)
@@ -108,13 +108,13 @@ for stop in sorted({result["stop_x"] for result in results.values()}):  # one 3 
     ax.axhline(stop, color="0.3", lw=1.2, ls="--", label=f"end stop of the run-out (x = {stop:g} m)")
 ax.set_title("After the paper's Figure 10: our fronts and rears only (no experimental edges)", fontsize=10)
 ax.legend(fontsize=8, ncol=2)
-figure.savefig(OUT / "08_edges.png", dpi=110)
-print(f"figure: {OUT / '08_edges.png'} (and 08_exp*/chute.png, edges.png)")
+figure.savefig(OUT / "09_edges.png", dpi=110)
+print(f"figure: {OUT / '09_edges.png'} (and 09_exp*/chute.png, edges.png)")
 
 # %% [markdown]
 # ## Exercises
 #
-# Answers, with the numbers we worked out: `tutorials/answers/08_chute_experiments.md` (in the
+# Answers, with the numbers we worked out: `tutorials/answers/09_chute_experiments.md` (in the
 # documentation site: Tutorials, Answers).
 #
 # **Exercise 1 — is air negligible?** The model has no air. Estimate the drag on one bead at the

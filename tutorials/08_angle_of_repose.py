@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 7 — The angle of repose and the calibration of φm (paper §4.2)
+# # Tutorial 8 — The angle of repose and the calibration of φm (paper §4.2)
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -22,7 +22,7 @@
 # * test the assumption behind the paper's calibration, that a larger φm gives a steeper heap;
 # * see why rolling, not sliding, sets the angle of rigid, nearly round grains.
 #
-# **Prerequisites**: tutorial 2 (the particle types, rolling against sliding); tutorial 8 uses the
+# **Prerequisites**: tutorial 2 (the particle types, rolling against sliding); tutorial 9 uses the
 # materials calibrated here. Physics: the angle of repose of a heap, and why a block on a plane
 # slides once the plane is steeper than its friction angle.
 #
@@ -84,8 +84,8 @@ for material, study in studies.items():
     pile = piles[material][0]
     figure = repose_figure(pile.centres, pile.radii, pile.walls, study["runs"][0]["fit"],
                            title=f"{material}, phi_m = {study['phi_m']:g} deg")
-    figure.savefig(OUT / f"07_repose_{material}.png", dpi=110)
-    print(f"figure: {OUT / f'07_repose_{material}.png'}")
+    figure.savefig(OUT / f"08_repose_{material}.png", dpi=110)
+    print(f"figure: {OUT / f'08_repose_{material}.png'}")
 
 # %% [markdown]
 # ## Does φm set the angle?
@@ -116,8 +116,8 @@ ax.set_ylabel("angle of repose [deg]")
 ax.set_title("vestolen clumps: the heap against phi_m")
 ax.grid(alpha=0.3)
 ax.legend(fontsize=8)
-figure.savefig(OUT / "07_repose_against_friction.png", dpi=110)
-print(f"figure: {OUT / '07_repose_against_friction.png'}")
+figure.savefig(OUT / "08_repose_against_friction.png", dpi=110)
+print(f"figure: {OUT / '08_repose_against_friction.png'}")
 
 # %% [markdown]
 # The angle rises with φm only while the grains slide. Measured at full size (400 particles, two
@@ -146,7 +146,7 @@ print(f"figure: {OUT / '07_repose_against_friction.png'}")
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
 # given, and must still hold for yours. Answers, with the numbers we measured:
-# `tutorials/answers/07_angle_of_repose.md` (in the documentation site: Tutorials, Answers).
+# `tutorials/answers/08_angle_of_repose.md` (in the documentation site: Tutorials, Answers).
 #
 # **Exercise 1 — the damping while the heap forms.** The paper does not say how its heaps were
 # made; PFC2D's default local damping for quasi-static problems is χ = 0.7. Pour the glass heap with
@@ -191,5 +191,5 @@ if not QUICK:
     for step in result["history"]:
         print(f"  phi_m = {step['phi_m']:6.2f} deg -> {step['mean_deg']:.2f} +- {step['std_deg']:.2f} deg")
     figure = calibration_figure(result, PAPER_REPOSE["vestolen"], title="vestolen: phi_m for the paper's 33.5 deg heap")
-    figure.savefig(OUT / "07_calibration.png", dpi=110)
-    print(f"figure: {OUT / '07_calibration.png'}")
+    figure.savefig(OUT / "08_calibration.png", dpi=110)
+    print(f"figure: {OUT / '08_calibration.png'}")

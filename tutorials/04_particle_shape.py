@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 3 — Particle shape (paper §3.2, models 1–3, Figures 4 and 5)
+# # Tutorial 4 — Particle shape (paper §3.2, models 1–3, Figures 4 and 5)
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -26,7 +26,8 @@
 # * predict from a body's ledger and its shape how it moves on an incline: friction's share of the
 #   energy, and the angle above which a two-disc clump tips over and rolls (the exercises).
 #
-# **Prerequisites**: tutorials 1 (contact laws) and 2 (the particle types, rolling against sliding).
+# **Prerequisites**: tutorials 1 (contact laws), 2 (the particle types, rolling against sliding) and
+# 3 (the measurements: the front's gap rule, the centre of mass).
 # Physics: potential, kinetic and dissipated energy, which the ledger keeps apart (docs/concepts.md).
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
@@ -98,10 +99,10 @@ else:
     from pydem_edu.io.runs import load_avalanche_run
     from pydem_edu.runs.table2 import run_table2
 
-    # The paper-scale runs go to PYDEM_EDU_RUNS (default tutorial_output/paper_runs); tutorials 3, 4
-    # and 5 share it, so a model that one of them finished is not run again.
+    # The paper-scale runs go to PYDEM_EDU_RUNS (default tutorial_output/paper_runs); tutorials 4, 5
+    # and 6 share it, so a model that one of them finished is not run again.
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
-    run_table2(OUT / "03_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "04_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True)
     runs = {f"type {kind} (model {k})": load_avalanche_run(RUNS / f"model{k}") for k, kind in ((1, "A"), (2, "B"), (3, "C"))}
     for name, run in runs.items():
         ours, paper = run.metrics["ours"], run.metrics["paper"]
@@ -167,22 +168,22 @@ if QUICK:
     axes[2].set_ylim(-1, 14)
     axes[2].set_aspect("equal")
     axes[2].set_title("Deposits at rest (B raised 4 m, C 8 m)")
-    figure.savefig(OUT / "03_particle_shape.png", dpi=110)
-    print(f"figure: {OUT / '03_particle_shape.png'}")
+    figure.savefig(OUT / "04_particle_shape.png", dpi=110)
+    print(f"figure: {OUT / '04_particle_shape.png'}")
 else:
     from pydem_edu.plot.section3 import compare_runs_figure
 
     figure = compare_runs_figure(runs, title="Particle shape, paper scale: models 1-3 (Figures 4 and 5); "
                                  "L in the legend from the box's upslope corner, x from the foot of the arc")
-    figure.savefig(OUT / "03_particle_shape.png", dpi=110)
-    print(f"figure: {OUT / '03_particle_shape.png'}; each model's own figures in {RUNS}/model1-3")
+    figure.savefig(OUT / "04_particle_shape.png", dpi=110)
+    print(f"figure: {OUT / '04_particle_shape.png'}; each model's own figures in {RUNS}/model1-3")
 
 # %% [markdown]
 # ## Exercises
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
 # given, and must still hold for yours. Answers, with the numbers we measured:
-# `tutorials/answers/03_particle_shape.md` (in the documentation site: Tutorials, Answers).
+# `tutorials/answers/04_particle_shape.md` (in the documentation site: Tutorials, Answers).
 #
 # **Exercise 1 — where a rolling disc's energy goes.** The avalanche's ledger, for one body: set a
 # disc and a B clump at rest on the incline of tutorial 2 (α = 30°, φm = δ = 25°) and, after 1 s,
@@ -260,7 +261,7 @@ assert abs(below) < 0.02 and above > 0.5
 
 # %% [markdown]
 # **Exercise 3 — one packing or a trend?** The quick runs above are one packing each. Run the
-# discs (A) and the pairs (C) of a smaller avalanche (3 layers of 10, as tutorials 4 and 5 use)
+# discs (A) and the pairs (C) of a smaller avalanche (3 layers of 10, as tutorials 5 and 6 use)
 # for several packings (`SEEDS`; `small_avalanche`'s seed sets the particles' sizes) and look at
 # the spread of the centre of mass and of the front at rest. The checkpoint: every disc run carries
 # its centre of mass further than every pair run (the shape effect is larger than the spread over
@@ -286,6 +287,6 @@ assert min(at_end["A"]["centre"]) > max(at_end["C"]["centre"]) and spread["front
 
 # %% [markdown]
 # **Try it**: `small_avalanche(particle_type="A", particle_friction_deg=35, CRd=1.0, CRs=1.0)`: does
-# more friction stop discs? (Rolling discs hardly feel φm; tutorial 4 looks at friction.) Keep
+# more friction stop discs? (Rolling discs hardly feel φm; tutorial 5 looks at friction.) Keep
 # `CRd=1.0, CRs=1.0` to compare with the runs above: without them `small_avalanche` takes its
 # defaults CRd = 0.5 and CRs = 0.3, and the impacts then dissipate energy too.

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 6 — Damping against restitution
+# # Tutorial 7 — Damping against restitution
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -22,7 +22,7 @@
 # * show that one bounce cannot tell damping from restitution (the same (V_f/V_i)²);
 # * see how far apart the two are in a flow, and why: damping acts everywhere and all the time.
 #
-# **Prerequisites**: tutorial 1 (eqs 8–10 and one bounce) and tutorial 3 (the small avalanche).
+# **Prerequisites**: tutorial 1 (eqs 8–10 and one bounce) and tutorial 4 (the small avalanche).
 # Physics: free fall, and the work of a force that opposes the motion.
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
@@ -182,8 +182,8 @@ axes[2].set_xlabel("x [m]")
 axes[2].set_ylabel("y [m] (each deposit raised 3 m)")
 axes[2].set_title("Deposits at rest: damping (circles), restitution (triangles)")
 axes[2].legend(fontsize=7)
-figure.savefig(OUT / "06_damping_against_restitution.png", dpi=110)
-print(f"figure: {OUT / '06_damping_against_restitution.png'}")
+figure.savefig(OUT / "07_damping_against_restitution.png", dpi=110)
+print(f"figure: {OUT / '07_damping_against_restitution.png'}")
 
 # %% [markdown]
 # ## Paper and ours
@@ -244,7 +244,7 @@ else:
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
 # given, and must still hold for yours. Answers, with the numbers we measured:
-# `tutorials/answers/06_damping_against_restitution.md` (in the documentation site: Tutorials,
+# `tutorials/answers/07_damping_against_restitution.md` (in the documentation site: Tutorials,
 # Answers).
 #
 # **Exercise 1 — eq 7 depends on the axes.** Throw a disc horizontally at 5 m/s under gravity with

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 9 — Writing your own contact law
+# # Tutorial 10 — Writing your own contact law
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -22,7 +22,7 @@
 # * package it with an entry point so that every scenario finds it by name;
 # * check it with `check_contact_law` and try it in the small avalanche.
 #
-# **Prerequisites**: tutorials 1 (the contact laws and their loops) and 3 (the small avalanche).
+# **Prerequisites**: tutorials 1 (the contact laws and their loops) and 4 (the small avalanche).
 # Python: classes, NumPy arrays, and a package's `pyproject.toml` (for its entry point).
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
@@ -42,7 +42,7 @@
 #
 # put it in a package `my_laws` with its entry point, check it with `check_contact_law` (the same
 # property suite the built-in laws pass, as scikit-learn's `check_estimator` does for estimators),
-# and swap it into the small avalanche of tutorial 3.
+# and swap it into the small avalanche of tutorial 4.
 #
 # The power 3/2 is Hertz's law for two *spheres* (a point contact whose contact area grows with the
 # overlap). It is not the law of a 2-D disc: two discs, or a disc and a plane, are cylinders in line
@@ -210,13 +210,13 @@ right.set_xlabel("time [s]")
 right.set_ylabel("x of the centre of the mass [m]")
 right.set_title("The small avalanche with each")
 right.legend(fontsize=8)
-figure.savefig(OUT / "09_your_own_contact_law.png", dpi=110)
-print(f"figure: {OUT / '09_your_own_contact_law.png'}")
+figure.savefig(OUT / "10_your_own_contact_law.png", dpi=110)
+print(f"figure: {OUT / '10_your_own_contact_law.png'}")
 
 # %% [markdown]
 # ## Exercises
 #
-# Answers, with the numbers we measured: `tutorials/answers/09_your_own_contact_law.md` (in the
+# Answers, with the numbers we measured: `tutorials/answers/10_your_own_contact_law.md` (in the
 # documentation site: Tutorials, Answers).
 #
 # **Exercise 1 — the contact time of a 3/2 law.** A linear spring's impact lasts π √(m/K_n) at any

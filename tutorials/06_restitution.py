@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # Tutorial 5 — Restitution (paper §3.4, models 13–15, Figure 8)
+# # Tutorial 6 — Restitution (paper §3.4, models 13–15, Figure 8)
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
@@ -25,14 +25,14 @@
 # * check that the time step resolves an impact's CR, and work out how much of a grazing impact's
 #   energy restitution can take (the exercises).
 #
-# **Prerequisites**: tutorials 1 (the hysteretic law, eqs 8–10) and 3 (the avalanche and the shared
+# **Prerequisites**: tutorials 1 (the hysteretic law, eqs 8–10) and 4 (the avalanche and the shared
 # runs of the full versions). Physics: an impact's velocity split into its normal and tangential
 # parts.
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
 # with a background sweep: upper bounds):
 # quick version 4 s, the exercises included; full version 9.2 min (models 13–15, two at a time,
-# with model 3 reused from tutorial 3; measured on 2026-12-14, docs/results/tutorials.md).
+# with model 3 reused from tutorial 4; measured on 2026-12-14, docs/results/tutorials.md).
 #
 # Models 13, 14 and 15 lower the coefficients of rebound from 1 to 0.2: between particles (CRd,
 # model 13), with the bed (CRs, model 14), or both (model 15). The paper (§3.5): a low CRs shortens
@@ -43,7 +43,7 @@
 # Quick version: the same four combinations in `small_avalanche` (C-type pairs).
 # `PYDEM_EDU_FULL=1` runs the paper's models 3, 13, 14 and 15 (`pydem-edu table2`, two at a time,
 # 4–10 minutes each on one core) and compares them; finished runs in `PYDEM_EDU_RUNS` are
-# reused (tutorial 3 explains; in the full figure, too, the legend's L is measured from the box's
+# reused (tutorial 4 explains; in the full figure, too, the legend's L is measured from the box's
 # upslope corner and the x axis from the foot of the arc).
 
 # %%
@@ -86,9 +86,9 @@ else:
     from pydem_edu.io.runs import load_avalanche_run
     from pydem_edu.runs.table2 import run_table2
 
-    # shared with tutorials 3 and 4: a model one of them finished is reused (see tutorial 3)
+    # shared with tutorials 4 and 5: a model one of them finished is reused (see tutorial 4)
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
-    run_table2(OUT / "05_table2", models=list(MODELS.values()), runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "06_table2", models=list(MODELS.values()), runs_dir=RUNS, reuse=True)
     runs = {label: load_avalanche_run(RUNS / model) for label, model in MODELS.items()}
     for name, run in runs.items():
         ours, paper, ledger = run.metrics["ours"], run.metrics["paper"], run.series
@@ -133,22 +133,22 @@ if QUICK:
     right.set_ylim(-1, 13)
     right.set_aspect("equal")
     right.set_title("Deposits at rest (raised 3 m each, in the legend's order)")
-    figure.savefig(OUT / "05_restitution.png", dpi=110)
-    print(f"figure: {OUT / '05_restitution.png'}")
+    figure.savefig(OUT / "06_restitution.png", dpi=110)
+    print(f"figure: {OUT / '06_restitution.png'}")
 else:
     from pydem_edu.plot.section3 import compare_runs_figure
 
     figure = compare_runs_figure(runs, title="Restitution, paper scale: models 3, 13, 14, 15 (Figure 8); "
                                  "L in the legend from the box's upslope corner, x from the foot of the arc")
-    figure.savefig(OUT / "05_restitution.png", dpi=110)
-    print(f"figure: {OUT / '05_restitution.png'}; each model's own figures (snapshots as in Figure 8) in {RUNS}")
+    figure.savefig(OUT / "06_restitution.png", dpi=110)
+    print(f"figure: {OUT / '06_restitution.png'}; each model's own figures (snapshots as in Figure 8) in {RUNS}")
 
 # %% [markdown]
 # ## Exercises
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values
 # given, and must still hold for yours. Answers, with the numbers we measured:
-# `tutorials/answers/05_restitution.md` (in the documentation site: Tutorials, Answers).
+# `tutorials/answers/06_restitution.md` (in the documentation site: Tutorials, Answers).
 #
 # **Exercise 1 — does the time step give the CR of models 13–15?** One impact at CR = 0.2, as in
 # the models' grain–grain (CRd) and grain–bed (CRs) contacts: `normal_impact` with a disc on the
