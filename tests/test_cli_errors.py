@@ -241,7 +241,7 @@ def test_an_unknown_name_is_named_with_the_valid_ones(command, words, tmp_path, 
     (["repose", "--material", "glass", "--base-disc-factor", "0", "--out", "{tmp}/r"], ["base_disc_factor = 0.0"]),
     (["section4", "--out", "{tmp}/r", "--workers", "0"], ["workers = 0", ">= 1"]),
     (["table2", "--out", "{tmp}/r", "--models", "2", "--workers", "0"], ["workers = 0", ">= 1"]),
-    (["run", "exp87", "--quick", "--resume", "--out", "{tmp}/r"], ["--resume", "keeps no checkpoint"]),
+    (["run", "exp87", "--quick", "--resume", "--out", "{tmp}/r"], ["no checkpoint to resume from", "checkpoint.pkl"]),
 ])
 def test_a_bad_value_is_named_before_anything_runs(command, words, tmp_path, capsys):
     sweep = tmp_path / "study.toml"

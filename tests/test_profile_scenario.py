@@ -58,11 +58,12 @@ def test_a_convex_edge_gets_an_outside_arc_and_stays_one_surface():
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.tuples(st.floats(5.0, 80.0), st.floats(-60.0, 60.0), st.booleans()), min_size=2, max_size=7),
+@given(st.lists(st.tuples(st.floats(5.0, 80.0), st.integers(-60, 60), st.booleans()), min_size=2, max_size=7),
        st.floats(0.05, 0.9))
 def test_every_profile_is_joined_end_to_end_with_one_surface_per_sharp_valley(pieces, fillet_share):
-    """Random profiles (steps in x, slopes, fillets or not): every inner joint links two walls;
-    the surfaces are split only at the sharp concave corners, where a grain would touch two."""
+    """Random profiles (steps in x, slopes in whole degrees, fillets or not): every inner joint links
+    two walls; the surfaces are split only at the sharp concave corners, where a grain would touch
+    two.  (Whole degrees: a turn of 1e-7 rad is a smooth joint to WallArrays' tangent tolerance.)"""
     x, y = [0.0], [0.0]
     for dx, slope, _ in pieces:
         x.append(x[-1] + dx)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pydem_edu.runs.driver import load_checkpoint
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 from pydem_edu.topography import surface_height
 from tests.helpers import TINY_AVALANCHE as TINY
@@ -138,8 +139,7 @@ def _interrupt_and_resume(scenario: AvalancheScenario, folder: Path, monkeypatch
     monkeypatch.undo()  # the resumed run goes on without the planted Ctrl-C
     checkpoint = folder / "checkpoint.pkl"
     assert checkpoint.exists() and not (folder / "metrics.json").exists()
-    prepared, record, _ = runner._load_checkpoint(checkpoint)
-    checkpoint_time = prepared.sim.time - record.release_time
+    checkpoint_time = load_checkpoint(checkpoint, runner.CHECKPOINT_EXTRA)["run"].time
     runner.run_avalanche(scenario, folder, resume=True, **QUIET_RUN)
     assert not checkpoint.exists()
     return checkpoint_time
@@ -173,19 +173,19 @@ def test_a_run_resumed_after_ctrl_c_between_samples_is_the_uninterrupted_run(tin
     import pydem_edu.runs.avalanche as runner
 
     scenario = _tiny_scenario(tmp_path)
-    take_sample = runner._sample
+    take_sample = runner.AvalancheRow.__call__
     samples = {"started": 0}
 
-    def sample_with_ctrl_c(prepared, record) -> None:
+    def sample_with_ctrl_c(row, run):
         samples["started"] += 1
         if samples["started"] == 6:  # the release sample, then t = 0.1, ..., 0.4: the sixth is t = 0.5
             if ctrl_c == "SIGINT":
                 _press_ctrl_c()
             else:
                 raise KeyboardInterrupt
-        take_sample(prepared, record)
+        return take_sample(row, run)
 
-    monkeypatch.setattr(runner, "_sample", sample_with_ctrl_c)
+    monkeypatch.setattr(runner.AvalancheRow, "__call__", sample_with_ctrl_c)
     checkpoint_time = _interrupt_and_resume(scenario, tmp_path, monkeypatch)
     assert checkpoint_time == pytest.approx(0.5, abs=0.01)
     _assert_same_run(tmp_path, tiny_run)
@@ -204,12 +204,13 @@ def test_a_run_resumed_after_ctrl_c_inside_the_integration_is_the_uninterrupted_
     import pydem_edu.runs.avalanche as runner
 
     scenario = _tiny_scenario(tmp_path)
-    take_sample, compiled_call = runner._sample, compiled_steps.leapfrog_steps
+    take_sample, compiled_call = runner.AvalancheRow.__call__, compiled_steps.leapfrog_steps
     counts = {"samples": 0, "compiled calls after t = 0.4 s": 0}
 
-    def counted_sample(prepared, record) -> None:
-        take_sample(prepared, record)
+    def counted_sample(row, run):
+        values = take_sample(row, run)
         counts["samples"] += 1
+        return values
 
     def compiled_call_with_ctrl_c(*arguments):
         result = compiled_call(*arguments)
@@ -219,7 +220,7 @@ def test_a_run_resumed_after_ctrl_c_inside_the_integration_is_the_uninterrupted_
                 _press_ctrl_c()
         return result
 
-    monkeypatch.setattr(runner, "_sample", counted_sample)
+    monkeypatch.setattr(runner.AvalancheRow, "__call__", counted_sample)
     monkeypatch.setattr(compiled_steps, "leapfrog_steps", compiled_call_with_ctrl_c)
     checkpoint_time = _interrupt_and_resume(scenario, tmp_path, monkeypatch)
     _assert_same_run(tmp_path, tiny_run)
@@ -230,16 +231,16 @@ def test_a_checkpoint_of_another_scenario_is_refused_naming_both(tmp_path, monke
     import pydem_edu.runs.avalanche as runner
 
     scenario = _tiny_scenario(tmp_path)
-    take_sample = runner._sample
+    take_sample = runner.AvalancheRow.__call__
     samples = {"started": 0}
 
-    def sample_with_ctrl_c(prepared, record) -> None:
+    def sample_with_ctrl_c(row, run):
         samples["started"] += 1
         if samples["started"] == 2:  # the first sample after the release one
             raise KeyboardInterrupt
-        take_sample(prepared, record)
+        return take_sample(row, run)
 
-    monkeypatch.setattr(runner, "_sample", sample_with_ctrl_c)
+    monkeypatch.setattr(runner.AvalancheRow, "__call__", sample_with_ctrl_c)
     with pytest.raises(KeyboardInterrupt):
         runner.run_avalanche(scenario, tmp_path, **QUIET_RUN)
     other = dataclasses.replace(scenario, name="tiny-longer", max_duration=3.0)

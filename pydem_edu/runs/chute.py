@@ -42,9 +42,18 @@ from pydem_edu.measure.deposit import gap_rule_extent
 from pydem_edu.measure.flow import particle_view, rms_speed
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.plot.snapshots import save_figure
-from pydem_edu.progress import ProgressBar
+from pydem_edu.runs.driver import (
+    AtRest,
+    Checkpoint,
+    Frames,
+    SampledRun,
+    TimeSeries,
+    check_same_scenario,
+    drive,
+    load_checkpoint,
+)
 from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
-from pydem_edu.runs.outputs import log_line, machine, new_frames, take_frame, write_final_state, write_vtk_frames
+from pydem_edu.runs.outputs import log_line, machine, write_final_state, write_vtk_frames
 from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.scenarios.chute import ChuteScenario
 from pydem_edu.simulation import Simulation
@@ -82,47 +91,44 @@ def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, 
     return sim, list(range(len(profile), len(profile) + len(gate)))
 
 
-class _Record:
-    def __init__(self, release_time: float, mean_diameter: float) -> None:
-        self.release_time = release_time
+class ChuteRow:
+    """The time series' row at a sample: front and rear by the gap rules, speeds, the airborne
+    fraction, contacts, energies."""
+
+    def __init__(self, mean_diameter: float) -> None:
         self.mean_diameter = mean_diameter
-        self.series: dict[str, list[float]] = {}
-        self.frames: dict[str, list] = new_frames()
-        self.stop_reason = ""
+
+    def __call__(self, run: SampledRun) -> dict[str, float]:
+        sim = run.sim
+        view = particle_view(sim)
+        x = view.position[:, 0]
+        x_rear = gap_rule_extent(x, 7.5 * self.mean_diameter)[0]
+        x_front = gap_rule_extent(x, 40.0 * self.mean_diameter)[1]
+        in_deposit = (x >= x_rear) & (x <= x_front)
+        speed = np.hypot(*view.velocity.T)
+        contacts = sim.contacts
+        touching = np.zeros(len(view), dtype=bool)
+        touching[view.disc_particle[contacts.disc_a]] = True
+        touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
+        e = sim.energy
+        return {"time_s": run.time, "X_front_m": x_front, "X_rear_m": x_rear,
+                "median_speed_mps": float(np.median(speed)), "max_speed_mps": float(speed.max()),
+                "deposit_centre_x_m": float(np.average(x[in_deposit], weights=view.mass[in_deposit])),
+                "airborne_fraction": float(np.mean(~touching)), "contacts": len(contacts),
+                "kinetic_J": e.kinetic, "gravitational_J": e.gravitational,
+                "dissipated_friction_J": e.dissipated_friction, "dissipated_normal_J": e.dissipated_normal,
+                "residual_J": e.residual}
 
 
-def _sample(sim: Simulation, record: _Record) -> None:
-    view = particle_view(sim)
-    x = view.position[:, 0]
-    x_rear = gap_rule_extent(x, 7.5 * record.mean_diameter)[0]
-    x_front = gap_rule_extent(x, 40.0 * record.mean_diameter)[1]
-    in_deposit = (x >= x_rear) & (x <= x_front)
-    speed = np.hypot(*view.velocity.T)
-    contacts = sim.contacts
-    touching = np.zeros(len(view), dtype=bool)
-    touching[view.disc_particle[contacts.disc_a]] = True
-    touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
-    e = sim.energy
-    row = {"time_s": sim.time - record.release_time, "X_front_m": x_front, "X_rear_m": x_rear,
-           "median_speed_mps": float(np.median(speed)), "max_speed_mps": float(speed.max()),
-           "deposit_centre_x_m": float(np.average(x[in_deposit], weights=view.mass[in_deposit])),
-           "airborne_fraction": float(np.mean(~touching)), "contacts": len(contacts),
-           "kinetic_J": e.kinetic, "gravitational_J": e.gravitational,
-           "dissipated_friction_J": e.dissipated_friction, "dissipated_normal_J": e.dissipated_normal,
-           "residual_J": e.residual}
-    for key, value in row.items():
-        record.series.setdefault(key, []).append(float(value))
-
-
-def _frame(sim: Simulation, record: _Record) -> None:
-    take_frame(record.frames, sim, record.release_time)
+def chute_rest_rule(scenario: ChuteScenario, mean_diameter: float) -> DepositAtRest:
+    """The stopping criterion of the module docstring."""
+    return DepositAtRest(window=scenario.rest_window, speed=scenario.rest_speed, centre_tolerance=mean_diameter,
+                         earliest=2.0 * scenario.rest_window, speed_column="median_speed_mps")
 
 
 def chute_at_rest(series: dict[str, list[float]], scenario: ChuteScenario, mean_diameter: float) -> bool:
-    """The stopping criterion of the module docstring, on the samples so far."""
-    rule = DepositAtRest(window=scenario.rest_window, speed=scenario.rest_speed, centre_tolerance=mean_diameter,
-                         earliest=2.0 * scenario.rest_window, speed_column="median_speed_mps")
-    return rule(series)
+    """The stopping criterion, on the samples so far."""
+    return chute_rest_rule(scenario, mean_diameter)(series)
 
 
 def first_time_at_or_after(times: np.ndarray, condition: np.ndarray) -> float | None:
@@ -149,77 +155,78 @@ def deposit_shape(x: np.ndarray, mass: np.ndarray, bin_width: float) -> dict[str
     return {"asymmetry": skew, "peak_x_m": float(0.5 * (edges[k] + edges[k + 1]))}
 
 
+#: what a chute checkpoint holds besides the run, its observers and stop rules
+CHECKPOINT_EXTRA = ("scenario", "packing", "initial", "settle_time", "wall_prepare")
+
+
 def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path | None = None,
-              progress: bool = True, vtk: bool = True, animation: bool = True, figures: bool = True) -> dict:
-    """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics."""
+              progress: bool = True, vtk: bool = True, animation: bool = True, figures: bool = True,
+              resume: bool = False) -> dict:
+    """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics.
+
+    The run after release goes through the common driver (:mod:`pydem_edu.runs.driver`): Ctrl-C
+    saves ``checkpoint.pkl``, and ``resume=True`` (``pydem-edu run ... --resume``) continues it."""
     out = require_directory_path(out)
     if cache_dir is not None:
         require_directory_path(cache_dir, "packing cache")
+    checkpoint_path = out / "checkpoint.pkl"
     started = wallclock.perf_counter()
-    packing = pack_chute(scenario, cache_dir)
-    if progress:
-        log_line(f"{scenario.name}: REDF packing of {len(packing)} {scenario.material} particles, porosity "
-             f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
-    sim, gate = build_chute(scenario, packing)
-    record: _Record | None = None  # before release: nothing recorded yet
-    bar: ProgressBar | None = None
-    try:
-        sim.damping = CundallLocalDamping(scenario.settle_damping)
-        check = max(1, round(0.01 / sim.dt))
-        sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
-                max_duration=scenario.max_settle_time)
+    if resume:
+        saved = load_checkpoint(checkpoint_path, CHECKPOINT_EXTRA)
+        check_same_scenario(checkpoint_path, saved["scenario"], scenario)
+        packing, initial, settle_time, wall_prepare = (saved[k] for k in CHECKPOINT_EXTRA[1:])
+        run, observers, stop_rules = saved["run"], saved["observers"], saved["stop_rules"]
+        log_line(f"resuming {scenario.name} at t = {run.time:.3f} s after release")
+    else:
+        packing = pack_chute(scenario, cache_dir)
+        if progress:
+            log_line(f"{scenario.name}: REDF packing of {len(packing)} {scenario.material} particles, porosity "
+                     f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
+        sim, gate = build_chute(scenario, packing)
+        try:
+            sim.damping = CundallLocalDamping(scenario.settle_damping)
+            check = max(1, round(0.01 / sim.dt))
+            sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
+                    max_duration=scenario.max_settle_time)
+        except SimulationError as error:
+            keep_partial_record(out, error, scenario.as_dict(), vtk=vtk, radius=sim.discs.radius,
+                                particle=sim.bodies.group[sim.discs.body],
+                                phase="settling behind the gate (before release)")
+            raise
         settle_time, settle_speed = sim.time, rms_speed(sim)
         sim.damping = NoDamping()
         if progress:
-            log_line(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); releasing")
+            log_line(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); "
+                     "releasing")
         initial = particle_view(sim)
-        record = _Record(sim.time, scenario.mean_diameter)
         sim.remove_walls(gate)
         wall_prepare = wallclock.perf_counter() - started
-        _sample(sim, record)
-        _frame(sim, record)
-        next_frame = scenario.frame_interval
-        sample_steps = max(1, round(scenario.sample_interval / sim.dt))
-        bar = ProgressBar(sim, round(scenario.max_duration / sim.dt)) if progress else None
-        run_start = wallclock.perf_counter()
-        while True:
-            sim.run(steps=sample_steps)
-            t = sim.time - record.release_time
-            _sample(sim, record)
-            if t >= next_frame - 0.5 * sample_steps * sim.dt:  # the sample nearest the frame's time
-                _frame(sim, record)
-                next_frame += scenario.frame_interval
-            if bar is not None:
-                bar.update(round(t / sim.dt), wallclock.perf_counter() - run_start)
-            if chute_at_rest(record.series, scenario, record.mean_diameter):
-                record.stop_reason = "at rest"
-                break
-            if t >= scenario.max_duration:
-                record.stop_reason = f"max_duration = {scenario.max_duration:g} s reached before rest"
-                break
-    except SimulationError as error:  # keep what was recorded, say where (runs/avalanche.py does the same)
-        if bar is not None:
-            bar.abort()
-        keep_partial_record(out, error, scenario.as_dict(), vtk=vtk, radius=sim.discs.radius,
-                            particle=sim.bodies.group[sim.discs.body],
-                            **({"phase": "after release", "series": record.series, "frames": record.frames,
-                                "release_time": record.release_time} if record is not None
-                               else {"phase": "settling behind the gate (before release)"}))
-        raise
-    wall_run = wallclock.perf_counter() - run_start
-    if bar is not None:
-        bar.finish(round((sim.time - record.release_time) / sim.dt), wall_run)
-    if record.frames["time"][-1] < sim.time - record.release_time - 1e-9:
-        _frame(sim, record)
+        run = SampledRun(sim, sample_steps=max(1, round(scenario.sample_interval / sim.dt)),
+                         max_duration=scenario.max_duration)
+        observers = [TimeSeries(ChuteRow(scenario.mean_diameter)), Frames(scenario.frame_interval)]
+        stop_rules = [AtRest(chute_rest_rule(scenario, scenario.mean_diameter))]
 
-    metrics = _metrics(sim, scenario, record, packing, initial, settle_time, wall_prepare, wall_run)
+    checkpoint = Checkpoint(checkpoint_path, {"scenario": scenario, "packing": packing, "initial": initial,
+                                              "settle_time": settle_time, "wall_prepare": wall_prepare},
+                            resume_command=f"pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
+    sim = run.sim
+    try:
+        drive(run, observers, stop_rules, progress=progress, checkpoint=checkpoint)
+    except SimulationError as error:  # keep what was recorded, say where (runs/avalanche.py does the same)
+        keep_partial_record(out, error, scenario.as_dict(), vtk=vtk, radius=sim.discs.radius,
+                            particle=sim.bodies.group[sim.discs.body], phase="after release", series=run.series,
+                            frames=run.frames, release_time=run.release_time)
+        raise
+    metrics = _metrics(sim, scenario, run, packing, initial, settle_time, wall_prepare, run.wall_run)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
-    _write_outputs(sim, scenario, record, metrics, out, vtk=vtk, animation=animation, figures=figures)
+    _write_outputs(sim, scenario, run, metrics, out, vtk=vtk, animation=animation, figures=figures)
+    if checkpoint_path.exists():
+        checkpoint_path.unlink()
     (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
 
 
-def _metrics(sim: Simulation, scenario: ChuteScenario, record: _Record, packing: Packing, initial, settle_time: float,
+def _metrics(sim: Simulation, scenario: ChuteScenario, record: SampledRun, packing: Packing, initial, settle_time: float,
              wall_prepare: float, wall_run: float) -> dict:
     series = {k: np.asarray(v) for k, v in record.series.items()}
     times = series["time_s"]
@@ -265,7 +272,7 @@ def _metrics(sim: Simulation, scenario: ChuteScenario, record: _Record, packing:
     }
 
 
-def _write_outputs(sim: Simulation, scenario: ChuteScenario, record: _Record, metrics: dict, out: Path, *, vtk: bool,
+def _write_outputs(sim: Simulation, scenario: ChuteScenario, record: SampledRun, metrics: dict, out: Path, *, vtk: bool,
                    animation: bool, figures: bool) -> None:
     write_csv(out / "timeseries.csv", record.series)
     write_final_state(out, sim, record.frames, record.release_time)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import statistics
 import time as wallclock
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +25,7 @@ from pydem_edu.errors import InputError
 from pydem_edu.measure.flow import rms_speed
 from pydem_edu.measure.repose import repose_angle
 from pydem_edu.packing.redf import redf_pack
+from pydem_edu.runs.driver import Checkpoint, SampledRun, TimeSeries, check_same_scenario, drive, load_checkpoint
 from pydem_edu.runs.outputs import log_line
 from pydem_edu.scenarios.repose import PAPER_REPOSE, ReposeScenario
 from pydem_edu.simulation import Simulation
@@ -34,11 +35,12 @@ from pydem_edu.walls import Wall
 @dataclass
 class Heap:
     """A heap at rest, to draw: its discs' ``centres`` (n, 2) [m] and ``radii`` (n,) [m] (the base and
-    the grains left in the hopper excluded) and the ``walls``."""
+    the grains left in the hopper excluded), the ``walls``, and the pour's time ``series``."""
 
     centres: np.ndarray
     radii: np.ndarray
     walls: list[Wall]
+    series: dict = field(default_factory=dict)
 
 
 def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
@@ -56,38 +58,81 @@ def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
     return sim, list(range(len(lid)))
 
 
-def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = None) -> tuple[dict, Heap]:
-    """One heap: settle in the hopper, open it, run to rest, measure.  Returns (measurement, heap)."""
+class HeapRow:
+    """The heap's time series row at a sample: the rms speed and the kinetic energy."""
+
+    def __call__(self, run: SampledRun) -> dict[str, float]:
+        return {"time_s": run.time, "rms_speed_mps": rms_speed(run.sim), "kinetic_J": run.sim.energy.kinetic}
+
+
+class HeapAtRest:
+    """Stops with "at rest" once the rms speed is below ``speed`` [m/s], ``after`` [s] from the opening."""
+
+    def __init__(self, speed: float, after: float = 0.3) -> None:
+        self.speed = speed
+        self.after = after
+
+    def __call__(self, run: SampledRun) -> str | None:
+        return "at rest" if run.time > self.after and run.series["rms_speed_mps"][-1] < self.speed else None
+
+
+#: what a heap checkpoint holds besides the run, its observers and stop rules
+CHECKPOINT_EXTRA = ("scenario", "wall_before")
+
+
+def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = None, *,
+               checkpoint_path: Path | None = None, resume: bool = False) -> tuple[dict, Heap]:
+    """One heap: settle in the hopper, open it, run to rest, measure.  Returns (measurement, heap).
+
+    The pour goes through the common driver (:mod:`pydem_edu.runs.driver`), sampled every 0.01 s
+    (the time series ``series`` of the measurement: rms speed, kinetic energy) and stopped at rest
+    (rms speed below ``rest_speed``, from 0.3 s after the opening).  With ``checkpoint_path``,
+    Ctrl-C saves the pour there and ``resume=True`` continues it.
+    """
     started = wallclock.perf_counter()
-    sim, sides = build_pile(scenario)
-    sim.damping = CundallLocalDamping(scenario.settle_damping)
-    check = max(1, round(0.01 / sim.dt))
-    sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
-            max_duration=scenario.max_settle_time)
-    sim.damping = CundallLocalDamping(scenario.pour_damping) if scenario.pour_damping > 0.0 else NoDamping()
-    sim.remove_walls(sides)
-    release = sim.time
-    sim.run(until=lambda s: s.time - release > 0.3 and rms_speed(s) < scenario.rest_speed, check_every=check,
-            max_duration=scenario.max_duration)
+    if resume:
+        saved = load_checkpoint(checkpoint_path, CHECKPOINT_EXTRA)
+        check_same_scenario(checkpoint_path, saved["scenario"], scenario)
+        run, observers, stop_rules, wall_before = (saved[k] for k in ("run", "observers", "stop_rules", "wall_before"))
+        if log:
+            log(f"resuming {scenario.name} at t = {run.time:.3f} s after the opening")
+    else:
+        wall_before = 0.0
+        sim, sides = build_pile(scenario)
+        sim.damping = CundallLocalDamping(scenario.settle_damping)
+        check = max(1, round(0.01 / sim.dt))
+        sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
+                max_duration=scenario.max_settle_time)
+        sim.damping = CundallLocalDamping(scenario.pour_damping) if scenario.pour_damping > 0.0 else NoDamping()
+        sim.remove_walls(sides)
+        run = SampledRun(sim, sample_steps=check, max_duration=scenario.max_duration)
+        observers, stop_rules = [TimeSeries(HeapRow())], [HeapAtRest(scenario.rest_speed)]
+    checkpoint = None
+    if checkpoint_path is not None:
+        checkpoint = Checkpoint(checkpoint_path, {"scenario": scenario,
+                                                  "wall_before": wall_before + wallclock.perf_counter() - started},
+                                resume_command=f"pydem-edu run {scenario.name} --out {checkpoint_path.parent} --resume")
+    drive(run, observers, stop_rules, progress=False, checkpoint=checkpoint)
+    sim = run.sim
     body_y = sim.bodies.position[:, 1]
     in_heap = ~sim.bodies.fixed & (body_y < scenario.base_radius + scenario.outlet_height)  # not left in the hopper
     mobile = in_heap[sim.discs.body]
     centres, radii = sim.disc_positions[mobile], sim.discs.radius[mobile]
     fit = repose_angle(centres, radii, base=scenario.base_radius, bin_width=2.0 * scenario.disc_radius)
-    at_rest = rms_speed(sim) < scenario.rest_speed
+    at_rest = run.stop_reason == "at rest"
     result = {"angle_deg": fit["angle_deg"],
               "left_deg": fit["left"]["angle_deg"] if fit["left"] else None,
               "right_deg": fit["right"]["angle_deg"] if fit["right"] else None,
               "height_m": fit["height_m"], "at_rest": at_rest,
-              "left_in_hopper": int(np.sum(~sim.bodies.fixed & ~in_heap)), "time_after_release_s": sim.time - release,
-              "dt_s": sim.dt, "steps": sim.step_count, "wall_time_s": wallclock.perf_counter() - started,
+              "left_in_hopper": int(np.sum(~sim.bodies.fixed & ~in_heap)), "time_after_release_s": run.time,
+              "dt_s": sim.dt, "steps": sim.step_count, "wall_time_s": wall_before + wallclock.perf_counter() - started,
               "scenario": scenario.as_dict(), "fit": fit}
     if log:
         log(f"  {scenario.material} phi_m = {scenario.friction_deg:g} deg, seed {scenario.seed}: repose "
             f"{result['angle_deg']:.2f} deg (left {_fmt(result['left_deg'])}, right {_fmt(result['right_deg'])}), "
             f"{'at rest' if at_rest else 'NOT at rest'} after {result['time_after_release_s']:.2f} s, "
             f"{result['wall_time_s']:.1f} s wall")
-    return result, Heap(centres, radii, sim.walls)
+    return result, Heap(centres, radii, sim.walls, run.series)
 
 
 def _fmt(value: float | None) -> str:
@@ -171,19 +216,25 @@ def _heap_figure(heap: Heap, fit: dict, title: str, path: Path) -> None:
 
 
 def run_heap(scenario: ReposeScenario, out: str | Path, *, cache_dir: str | Path | None = None,
-             progress: bool = True, vtk: bool = True, animation: bool = True, figures: bool = True) -> dict:
+             progress: bool = True, vtk: bool = True, animation: bool = True, figures: bool = True,
+             resume: bool = False) -> dict:
     """The heap kind's driver: one heap (the scenario's seed) into ``out`` (which must exist).
 
     Writes ``metrics.json``: ``ours`` (angle_deg, left_deg, right_deg, height_m), ``paper`` (the
     paper's angle, where phi_m is the paper's calibrated value), ``at_rest``, ``stop_reason`` and the
-    measurement's details; and ``repose.png``.  ``cache_dir``, ``vtk`` and ``animation`` are accepted
-    for the common driver signature; a heap has no packing cache, VTK frames or animation yet.
+    measurement's details; ``timeseries.csv`` (the pour's rms speed and kinetic energy every 0.01 s);
+    and ``repose.png``.  Ctrl-C during the pour saves ``checkpoint.pkl``; ``resume=True`` continues
+    it.  ``cache_dir``, ``vtk`` and ``animation`` are accepted for the common driver signature; a
+    heap has no packing cache, VTK frames or animation yet.
     """
     from pydem_edu.io import write_json
-    from pydem_edu.io.files import require_directory_path
+    from pydem_edu.io.files import require_directory_path, write_csv
 
     out = require_directory_path(out)
-    measurement, heap = run_repose(scenario, log=log_line if progress else None)
+    checkpoint_path = out / "checkpoint.pkl"
+    measurement, heap = run_repose(scenario, log=log_line if progress else None, checkpoint_path=checkpoint_path,
+                                   resume=resume)
+    write_csv(out / "timeseries.csv", heap.series)
     paper = PAPER_REPOSE[scenario.material]
     metrics = {
         "scenario": measurement["scenario"],
@@ -196,6 +247,7 @@ def run_heap(scenario: ReposeScenario, out: str | Path, *, cache_dir: str | Path
         "wall_time_s": {"total": measurement["wall_time_s"]},
     }
     write_json(out / "metrics.json", metrics)
+    checkpoint_path.unlink(missing_ok=True)
     if figures:
         _heap_figure(heap, measurement["fit"], f"{scenario.name}, phi_m = {scenario.friction_deg:g} deg, "
                      f"seed {scenario.seed}", out / "repose.png")

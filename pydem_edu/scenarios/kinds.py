@@ -190,9 +190,9 @@ def _register_built_in_kinds() -> None:
     register_scenario_kind(ScenarioKind("avalanche", AvalancheScenario, "pydem_edu.runs.avalanche:run_avalanche",
                                         "a section 3 rock avalanche (Table 2's models)", resumable=True))
     register_scenario_kind(ScenarioKind("chute", ChuteScenario, "pydem_edu.runs.chute:run_chute",
-                                        "a section 4 laboratory chute (experiments 87, 97, 117)"))
+                                        "a section 4 laboratory chute (experiments 87, 97, 117)", resumable=True))
     register_scenario_kind(ScenarioKind("heap", ReposeScenario, "pydem_edu.runs.repose:run_heap",
-                                        "a section 4.2 angle-of-repose heap (one packing seed)"))
+                                        "a section 4.2 angle-of-repose heap (one packing seed)", resumable=True))
     register_scenario_kind(ScenarioKind("profile", ProfileScenario, "pydem_edu.runs.avalanche:run_avalanche",
                                         "a section 3 avalanche on a topographic profile of your own", resumable=True))
 
