@@ -399,7 +399,9 @@ def test_the_pour_damping_and_the_base_discs_are_parameters_of_the_heap(monkeypa
         seen.append(sim.damping)
         raise ReleasedError
 
-    monkeypatch.setattr(repose.Simulation, "remove_walls", record)
+    from pydem_edu.simulation import Simulation
+
+    monkeypatch.setattr(Simulation, "remove_walls", record)
     for chi in (0.0, 0.3):
         with pytest.raises(ReleasedError):
             repose.run_repose(ReposeScenario(material="glass", count=60, pour_damping=chi, max_settle_time=0.02))

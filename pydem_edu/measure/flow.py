@@ -48,6 +48,15 @@ class ParticleView:
     def __len__(self) -> int:
         return int(self.mass.shape[0])
 
+    def touching(self, disc_a: np.ndarray, disc_b: np.ndarray) -> np.ndarray:
+        """Per particle: True if one of its discs is in a contact (``disc_a``, ``disc_b`` of the
+        simulation's contacts; disc_b < 0 is a wall).  The others are airborne, e.g. a grain in
+        mid-bounce."""
+        touching = np.zeros(len(self), dtype=bool)
+        touching[self.disc_particle[disc_a]] = True
+        touching[self.disc_particle[disc_b[disc_b >= 0]]] = True
+        return touching
+
 
 def rms_speed(sim: Simulation) -> float:
     """Mass-weighted root-mean-square speed [m/s] of the mobile bodies: sqrt(2 E_k / M)."""

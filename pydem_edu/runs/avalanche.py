@@ -47,7 +47,7 @@ import numpy as np
 
 from pydem_edu.errors import SimulationError
 from pydem_edu.io.files import require_directory_path, write_csv, write_json
-from pydem_edu.measure.deposit import deposit_metrics, gap_rule_extent
+from pydem_edu.measure.deposit import deposit_metrics, front_position, rear_position
 from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.driver import (
@@ -83,7 +83,8 @@ class AvalancheRow:
         sim = run.sim
         t = run.time
         view = particle_view(sim)
-        x_rear, x_front = _extent(view.position[:, 0], self.mean_diameter)
+        x = view.position[:, 0]
+        x_rear, x_front = rear_position(x, self.mean_diameter), front_position(x, self.mean_diameter)
         in_deposit = (view.position[:, 0] >= x_rear) & (view.position[:, 0] <= x_front)
         speed = np.hypot(*view.velocity.T)
         contacts = sim.contacts
@@ -109,10 +110,6 @@ class AvalancheRow:
         row["friction_power_W"] = ((row["dissipated_friction_J"] - previous[-1]) / (t - series["time_s"][-1])
                                    if previous else 0.0)
         return row
-
-
-def _extent(x: np.ndarray, mean_diameter: float) -> tuple[float, float]:
-    return gap_rule_extent(x, 7.5 * mean_diameter)[0], gap_rule_extent(x, 40.0 * mean_diameter)[1]
 
 
 class FlowSnapshot:
@@ -230,9 +227,7 @@ def _metrics(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapsho
     view = particle_view(sim)
     # Tf over the particles resting on something: a grain still bouncing (CR = 1) is not deposit
     contacts = sim.contacts
-    touching = np.zeros(len(view), dtype=bool)
-    touching[view.disc_particle[contacts.disc_a]] = True
-    touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
+    touching = view.touching(contacts.disc_a, contacts.disc_b)
     deposit = deposit_metrics(view.position, view.radius, mean_diameter, initial_centre,
                               prepared.corner, scenario.bed_walls(), masses=view.mass,
                               thickness_mask=touching)

@@ -28,19 +28,17 @@ is the first sample time from which the median speed stays below ``rest_speed`` 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time as wallclock
 from pathlib import Path
 
 import numpy as np
 
-from pydem_edu.damping import CundallLocalDamping, NoDamping
+from pydem_edu.damping import NoDamping
 from pydem_edu.errors import SimulationError
 from pydem_edu.io.files import require_directory_path, write_csv, write_json
-from pydem_edu.measure.deposit import gap_rule_extent
-from pydem_edu.measure.flow import particle_view, rms_speed
-from pydem_edu.packing.redf import Packing, redf_pack
+from pydem_edu.measure.deposit import front_position, rear_position
+from pydem_edu.measure.flow import particle_view
+from pydem_edu.packing.redf import Packing
 from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.driver import (
     AtRest,
@@ -55,40 +53,12 @@ from pydem_edu.runs.driver import (
 from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
 from pydem_edu.runs.outputs import log_line, machine, write_final_state, write_vtk_frames
 from pydem_edu.runs.rest import DepositAtRest
-from pydem_edu.scenarios.chute import ChuteScenario
+from pydem_edu.scenarios.chute import ChuteScenario, build_chute, pack_chute
+from pydem_edu.scenarios.preparation import settle
 from pydem_edu.simulation import Simulation
 
 #: the quantities of docs/results/section4.csv for a chute case
 SECTION4_QUANTITIES = ("runout_m", "deposit_length_m", "t_flat_s", "t_rest_s")
-
-
-def pack_chute(scenario: ChuteScenario, cache_dir: str | Path | None = None) -> Packing:
-    """REDF packing of the scenario's triangle, reused from ``cache_dir`` when it holds one with the same inputs."""
-    keys = ("material", "particle_count", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
-            "arc_radius", "gate_distance")
-    key = hashlib.sha1(json.dumps({k: getattr(scenario, k) for k in keys}, sort_keys=True).encode()).hexdigest()[:12]
-    path = Path(cache_dir) / f"chute-{scenario.material}-{key}.npz" if cache_dir else None
-    if path is not None and path.exists():
-        return Packing.load(path)
-    packing = redf_pack(scenario.mass_triangle(), scenario.shape, scenario.particle, porosity=scenario.porosity,
-                        dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
-                        wall_material=scenario.lining)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        packing.save(path)
-    return packing
-
-
-def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, list[int]]:
-    """The packed mass on the chute with the gate and lid in place; returns (simulation, gate wall indices)."""
-    particle_model, bed_model = scenario.contact_models()
-    profile = scenario.profile()
-    gate = scenario.gate_walls()
-    sim = Simulation(packing.make_bodies(scenario.particle), profile + gate, particle_model=particle_model,
-                     wall_model=bed_model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
-                     max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety,
-                     skin=0.5 * scenario.mean_diameter)  # one radius: at 3 m/s a grain moves 0.04 R per step
-    return sim, list(range(len(profile), len(profile) + len(gate)))
 
 
 class ChuteRow:
@@ -102,14 +72,11 @@ class ChuteRow:
         sim = run.sim
         view = particle_view(sim)
         x = view.position[:, 0]
-        x_rear = gap_rule_extent(x, 7.5 * self.mean_diameter)[0]
-        x_front = gap_rule_extent(x, 40.0 * self.mean_diameter)[1]
+        x_rear, x_front = rear_position(x, self.mean_diameter), front_position(x, self.mean_diameter)
         in_deposit = (x >= x_rear) & (x <= x_front)
         speed = np.hypot(*view.velocity.T)
         contacts = sim.contacts
-        touching = np.zeros(len(view), dtype=bool)
-        touching[view.disc_particle[contacts.disc_a]] = True
-        touching[view.disc_particle[contacts.disc_b[contacts.disc_b >= 0]]] = True
+        touching = view.touching(contacts.disc_a, contacts.disc_b)
         e = sim.energy
         return {"time_s": run.time, "X_front_m": x_front, "X_rear_m": x_rear,
                 "median_speed_mps": float(np.median(speed)), "max_speed_mps": float(speed.max()),
@@ -184,16 +151,14 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
                      f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
         sim, gate = build_chute(scenario, packing)
         try:
-            sim.damping = CundallLocalDamping(scenario.settle_damping)
-            check = max(1, round(0.01 / sim.dt))
-            sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
-                    max_duration=scenario.max_settle_time)
+            settle_speed = settle(sim, damping_chi=scenario.settle_damping, speed=scenario.settle_speed,
+                                  max_time=scenario.max_settle_time, check_interval=0.01, earliest=0.05)
         except SimulationError as error:
             keep_partial_record(out, error, scenario.as_dict(), vtk=vtk, radius=sim.discs.radius,
                                 particle=sim.bodies.group[sim.discs.body],
                                 phase="settling behind the gate (before release)")
             raise
-        settle_time, settle_speed = sim.time, rms_speed(sim)
+        settle_time = sim.time
         sim.damping = NoDamping()
         if progress:
             log_line(f"{scenario.name}: {sim}; settled in {settle_time:.3f} s (rms speed {settle_speed:.3g} m/s); "

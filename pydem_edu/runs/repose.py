@@ -24,11 +24,10 @@ from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.errors import InputError
 from pydem_edu.measure.flow import rms_speed
 from pydem_edu.measure.repose import repose_angle
-from pydem_edu.packing.redf import redf_pack
 from pydem_edu.runs.driver import Checkpoint, SampledRun, TimeSeries, check_same_scenario, drive, load_checkpoint
 from pydem_edu.runs.outputs import log_line
-from pydem_edu.scenarios.repose import PAPER_REPOSE, ReposeScenario
-from pydem_edu.simulation import Simulation
+from pydem_edu.scenarios.preparation import settle
+from pydem_edu.scenarios.repose import PAPER_REPOSE, ReposeScenario, build_pile
 from pydem_edu.walls import Wall
 
 
@@ -41,21 +40,6 @@ class Heap:
     radii: np.ndarray
     walls: list[Wall]
     series: dict = field(default_factory=dict)
-
-
-def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
-    """The packed hopper above the fixed base; returns (simulation, index of the outlet lid)."""
-    wall_material = scenario.outlet_lid()[0].material
-    packing = redf_pack(scenario.hopper(), scenario.shape, scenario.particle, porosity=scenario.porosity,
-                        dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
-                        wall_material=wall_material)
-    bodies = packing.make_bodies(scenario.particle) + scenario.base()
-    model = scenario.contact_model()
-    lid = scenario.outlet_lid()
-    sim = Simulation(bodies, lid + scenario.hopper_walls() + scenario.end_walls(), particle_model=model,
-                     wall_model=model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
-                     dt_safety=scenario.dt_safety, skin=scenario.disc_radius)
-    return sim, list(range(len(lid)))
 
 
 class HeapRow:
@@ -99,10 +83,9 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
     else:
         wall_before = 0.0
         sim, sides = build_pile(scenario)
-        sim.damping = CundallLocalDamping(scenario.settle_damping)
-        check = max(1, round(0.01 / sim.dt))
-        sim.run(until=lambda s: s.time > 0.05 and rms_speed(s) < scenario.settle_speed, check_every=check,
-                max_duration=scenario.max_settle_time)
+        settle(sim, damping_chi=scenario.settle_damping, speed=scenario.settle_speed,
+               max_time=scenario.max_settle_time, check_interval=0.01, earliest=0.05)
+        check = max(1, round(0.01 / sim.dt))  # the pour is sampled (and its rest tested) every 0.01 s
         sim.damping = CundallLocalDamping(scenario.pour_damping) if scenario.pour_damping > 0.0 else NoDamping()
         sim.remove_walls(sides)
         run = SampledRun(sim, sample_steps=check, max_duration=scenario.max_duration)

@@ -45,10 +45,11 @@ from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.materials import Material
-from pydem_edu.measure.flow import SlopeWindow, rms_speed
+from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.preparation import settle
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall
@@ -426,10 +427,7 @@ def build(scenario: AvalancheParameters, packing: Packing) -> tuple[Simulation, 
 def prepare(scenario: AvalancheParameters, packing: Packing, progress: bool = False) -> PreparedAvalanche:
     """Build and settle under gravity behind the release walls (step 3 of the module docstring)."""
     sim, box_walls = build(scenario, packing)
-    sim.damping = CundallLocalDamping(scenario.settle_damping)
-    check = max(1, round(0.05 / sim.dt))
-    sim.run(until=lambda s: s.time > 0.5 and rms_speed(s) < scenario.settle_speed, check_every=check,
-            max_duration=scenario.max_settle_time, progress=progress)
-    settle_speed = rms_speed(sim)
+    settle_speed = settle(sim, damping_chi=scenario.settle_damping, speed=scenario.settle_speed,
+                          max_time=scenario.max_settle_time, check_interval=0.05, earliest=0.5, progress=progress)
     sim.damping = CundallLocalDamping(scenario.damping_chi) if scenario.damping_chi > 0 else NoDamping()
     return PreparedAvalanche(sim, scenario, packing, box_walls, scenario.runout_origin, sim.time, settle_speed)

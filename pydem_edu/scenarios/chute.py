@@ -15,6 +15,9 @@ Procedure (paper section 4.2):
 3. Remove the gate and the lid (release) and run without any damping until at rest
    (:mod:`pydem_edu.runs.chute`).
 
+``pack_chute`` and ``build_chute`` (end of the module) do steps 1 and 2's set-up; the settling is
+:func:`pydem_edu.scenarios.preparation.settle`.
+
 Contacts: ``HystereticCR`` (eqs 8-9) + ``Coulomb`` (eqs 5-6); with the bed CRs = Re^2 of Table 4,
 bed friction delta of Table 5; between particles phi_m of Table 5 and CRd (not in the paper: a
 choice, see below).
@@ -23,6 +26,8 @@ choice, see below).
 from __future__ import annotations
 
 import difflib
+import hashlib
+import json
 import math
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
@@ -34,9 +39,12 @@ from contact_laws.coulomb import Coulomb
 from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.damping import NoDamping
 from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
+from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
+from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
 
@@ -296,3 +304,33 @@ _UNITS = {"material": "vestolen or glass", "particle_count": "2-D particles (Tab
           "max_settle_time": "s", "rest_speed": "m/s", "rest_window": "s", "max_duration": "s after release",
           "sample_interval": "s", "frame_interval": "s", "max_overlap_fraction": "of the smaller radius",
           "dt_safety": "of the stability limit"}
+
+
+# ---------------------------------------------------------------------- building the run
+def pack_chute(scenario: ChuteScenario, cache_dir: str | Path | None = None) -> Packing:
+    """REDF packing of the scenario's triangle, reused from ``cache_dir`` when it holds one with the same inputs."""
+    keys = ("material", "particle_count", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
+            "arc_radius", "gate_distance")
+    key = hashlib.sha1(json.dumps({k: getattr(scenario, k) for k in keys}, sort_keys=True).encode()).hexdigest()[:12]
+    path = Path(cache_dir) / f"chute-{scenario.material}-{key}.npz" if cache_dir else None
+    if path is not None and path.exists():
+        return Packing.load(path)
+    packing = redf_pack(scenario.mass_triangle(), scenario.shape, scenario.particle, porosity=scenario.porosity,
+                        dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
+                        wall_material=scenario.lining)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        packing.save(path)
+    return packing
+
+
+def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, list[int]]:
+    """The packed mass on the chute with the gate and lid in place; returns (simulation, gate wall indices)."""
+    particle_model, bed_model = scenario.contact_models()
+    profile = scenario.profile()
+    gate = scenario.gate_walls()
+    sim = Simulation(packing.make_bodies(scenario.particle), profile + gate, particle_model=particle_model,
+                     wall_model=bed_model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
+                     max_overlap_fraction=scenario.max_overlap_fraction, dt_safety=scenario.dt_safety,
+                     skin=0.5 * scenario.mean_diameter)  # one radius: at 3 m/s a grain moves 0.04 R per step
+    return sim, list(range(len(profile), len(profile) + len(gate)))

@@ -37,10 +37,13 @@ from contact_laws.model import ContactModel
 from contact_laws.registry import make as make_law
 from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.damping import NoDamping
 from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
+from pydem_edu.packing.redf import redf_pack
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.scenarios.files import check_names, scenario_from_file, scenario_to_toml
+from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall
 
@@ -238,3 +241,19 @@ _UNITS = {"name": "heap-MATERIAL by default", "material": "vestolen or glass",
           "base_disc_factor": "x the particles' disc radius", "settle_damping": "Cundall chi while settling",
           "pour_damping": "Cundall chi while the heap forms", "settle_speed": "m/s", "max_settle_time": "s",
           "rest_speed": "m/s", "max_duration": "s", "dt_safety": "of the stability limit"}
+
+
+# ---------------------------------------------------------------------- building the run
+def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
+    """The packed hopper above the fixed base; returns (simulation, index of the outlet lid)."""
+    wall_material = scenario.outlet_lid()[0].material
+    packing = redf_pack(scenario.hopper(), scenario.shape, scenario.particle, porosity=scenario.porosity,
+                        dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
+                        wall_material=wall_material)
+    bodies = packing.make_bodies(scenario.particle) + scenario.base()
+    model = scenario.contact_model()
+    lid = scenario.outlet_lid()
+    sim = Simulation(bodies, lid + scenario.hopper_walls() + scenario.end_walls(), particle_model=model,
+                     wall_model=model, damping=NoDamping(), gravity=(0.0, -9.81), initial_overlap_tolerance=0.05,
+                     dt_safety=scenario.dt_safety, skin=scenario.disc_radius)
+    return sim, list(range(len(lid)))
