@@ -239,7 +239,10 @@ def build_parser() -> argparse.ArgumentParser:
     table2.set_defaults(handler=_table2)
 
     repose = commands.add_parser("repose", help="angle of repose of a lab material (section 4.2), or calibrate phi_m")
-    repose.add_argument("--material", required=True, choices=("vestolen", "glass"))
+    from pydem_edu.scenarios.chute import LAB_MATERIALS
+
+    repose.add_argument("--material", required=True, choices=tuple(LAB_MATERIALS),
+                        help="a laboratory material of Table 4")
     repose.add_argument("--phi-m", type=float, default=None, help="interparticle friction [deg] (default: Table 5)")
     repose.add_argument("--seeds", type=int, default=3, help="random packings (default 3)")
     repose.add_argument("--calibrate", type=float, default=None, metavar="ANGLE",
