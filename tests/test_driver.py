@@ -146,4 +146,3 @@ def test_every_built_in_kind_can_resume():
     from pydem_edu.scenarios.kinds import scenario_kinds
 
     assert all(kind.resumable for kind in scenario_kinds().values())
-

@@ -46,10 +46,9 @@ from pathlib import Path
 import numpy as np
 
 from pydem_edu.errors import SimulationError
-from pydem_edu.io.files import require_directory_path, write_csv, write_json
+from pydem_edu.io.files import require_directory_path
 from pydem_edu.measure.deposit import deposit_metrics, front_position, rear_position
 from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
-from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.driver import (
     AtRest,
     Checkpoint,
@@ -62,7 +61,7 @@ from pydem_edu.runs.driver import (
     load_checkpoint,
 )
 from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
-from pydem_edu.runs.outputs import log_line, machine, write_final_state, write_vtk_frames
+from pydem_edu.runs.outputs import AnimationView, log_line, machine, write_run_outputs
 from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.scenarios.avalanche import AvalancheParameters, PreparedAvalanche, pack, prepare
 
@@ -266,32 +265,27 @@ def _metrics(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapsho
 def _write_outputs(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapshot, metrics: dict, out: Path, *,
                    vtk: bool, animation: bool, figures: bool) -> None:
     sim, scenario = prepared.sim, prepared.scenario
-    write_csv(out / "timeseries.csv", run.series)
     profile = snapshot.window_state["profile"] if snapshot.window_state else None
-    if profile is not None:
-        write_csv(out / "profile.csv", {"height_above_bed_m": profile["height"],
-                                        "mean_downslope_velocity_mps": profile["velocity"], "particles": profile["count"]})
-    write_final_state(out, sim, run.frames, run.release_time)
-    if vtk:
-        write_vtk_frames(out, sim, run.frames)
-    if figures or animation:
-        from pydem_edu.plot.section3 import avalanche_snapshots, timeseries_figure
+    tables = {} if profile is None else {
+        "profile.csv": {"height_above_bed_m": profile["height"], "mean_downslope_velocity_mps": profile["velocity"],
+                        "particles": profile["count"]}}
+    title = (f"{scenario.name}: type {scenario.particle_type}, phi_m = {scenario.phi_m:g}, delta = {scenario.delta:g} deg, "
+             f"CRd = {scenario.CRd:g}, CRs = {scenario.CRs:g}")
 
-        title = (f"{scenario.name}: type {scenario.particle_type}, phi_m = {scenario.phi_m:g}, delta = {scenario.delta:g} deg, "
-                 f"CRd = {scenario.CRd:g}, CRs = {scenario.CRs:g}")
-        if figures:
-            figure = avalanche_snapshots(run.frames, sim.discs.radius, sim.walls, snapshot.window, snapshot.window_state,
-                                         snapshot.flow, title=title, paper=metrics["paper"], ours=metrics["ours"])
-            save_figure(figure, out / "avalanche.png", dpi=110)
-            figure = timeseries_figure(run.series, title=title)
-            save_figure(figure, out / "timeseries.png", dpi=110)
-        if animation:
-            from pydem_edu.plot.animation import write_animation
+    def snapshots():
+        from pydem_edu.plot.section3 import avalanche_snapshots
 
-            speeds = [np.hypot(*v.T) for v in run.frames["velocities"]]
-            write_animation(out / "animation", run.frames["time"], run.frames["centres"], sim.discs.radius,
-                            speeds, sim.walls, title=scenario.name,
-                            xlim=(float(prepared.corner[0]) - 30.0, max(float(np.max(run.series["X_front_m"])) + 60.0, 50.0)),
-                            ylim=(scenario.bed_floor() - 20.0, float(prepared.corner[1]) + 40.0))
-    write_json(out / "metrics.json", metrics)
+        return avalanche_snapshots(run.frames, sim.discs.radius, sim.walls, snapshot.window, snapshot.window_state,
+                                   snapshot.flow, title=title, paper=metrics["paper"], ours=metrics["ours"])
 
+    def series():
+        from pydem_edu.plot.section3 import timeseries_figure
+
+        return timeseries_figure(run.series, title=title)
+
+    corner = prepared.corner
+    view = AnimationView(scenario.name, xlim=(float(corner[0]) - 30.0, max(float(np.max(run.series["X_front_m"])) + 60.0, 50.0)),
+                         ylim=(scenario.bed_floor() - 20.0, float(corner[1]) + 40.0)) if animation else None
+    write_run_outputs(out, run, metrics, vtk=vtk, tables=tables,
+                      figures={"avalanche.png": snapshots, "timeseries.png": series} if figures else None,
+                      animation=view)

@@ -35,11 +35,10 @@ import numpy as np
 
 from pydem_edu.damping import NoDamping
 from pydem_edu.errors import SimulationError
-from pydem_edu.io.files import require_directory_path, write_csv, write_json
+from pydem_edu.io.files import require_directory_path
 from pydem_edu.measure.deposit import front_position, rear_position
 from pydem_edu.measure.flow import particle_view
 from pydem_edu.packing.redf import Packing
-from pydem_edu.plot.snapshots import save_figure
 from pydem_edu.runs.driver import (
     AtRest,
     Checkpoint,
@@ -51,7 +50,7 @@ from pydem_edu.runs.driver import (
     load_checkpoint,
 )
 from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
-from pydem_edu.runs.outputs import log_line, machine, write_final_state, write_vtk_frames
+from pydem_edu.runs.outputs import AnimationView, log_line, machine, write_run_outputs
 from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.scenarios.chute import ChuteScenario, build_chute, pack_chute
 from pydem_edu.scenarios.preparation import settle
@@ -239,25 +238,22 @@ def _metrics(sim: Simulation, scenario: ChuteScenario, record: SampledRun, packi
 
 def _write_outputs(sim: Simulation, scenario: ChuteScenario, record: SampledRun, metrics: dict, out: Path, *, vtk: bool,
                    animation: bool, figures: bool) -> None:
-    write_csv(out / "timeseries.csv", record.series)
-    write_final_state(out, sim, record.frames, record.release_time)
-    if vtk:
-        write_vtk_frames(out, sim, record.frames)
     title = (f"{scenario.name}: {scenario.material}, alpha = {scenario.slope_deg:g} deg, phi_m = {scenario.phi_m:g}, "
              f"delta = {scenario.delta:g} deg, CRs = {scenario.CRs:.3g}, CRd = {scenario.CRd:.3g}")
-    if figures:
-        from pydem_edu.plot.section4 import chute_snapshots, edges_figure
 
-        figure = chute_snapshots(record.frames, sim.discs.radius, sim.walls, title=title, ours=metrics["ours"])
-        save_figure(figure, out / "chute.png", dpi=110)
-        figure = edges_figure(record.series, title=title, paper=metrics["paper"], ours=metrics["ours"])
-        save_figure(figure, out / "edges.png", dpi=110)
-    if animation:
-        from pydem_edu.plot.animation import write_animation
+    def snapshots():
+        from pydem_edu.plot.section4 import chute_snapshots
 
-        corner = scenario.mass_triangle()[0]
-        write_animation(out / "animation", record.frames["time"], record.frames["centres"], sim.discs.radius,
-                        [np.hypot(*v.T) for v in record.frames["velocities"]], sim.walls, title=scenario.name, fps=12,
-                        xlim=(float(corner[0]) - 0.1, max(float(np.max(record.series["X_front_m"])) + 0.3, 0.5)),
-                        ylim=(-0.1, float(corner[1]) + 0.1))
-    write_json(out / "metrics.json", metrics)
+        return chute_snapshots(record.frames, sim.discs.radius, sim.walls, title=title, ours=metrics["ours"])
+
+    def edges():
+        from pydem_edu.plot.section4 import edges_figure
+
+        return edges_figure(record.series, title=title, paper=metrics["paper"], ours=metrics["ours"])
+
+    corner = scenario.mass_triangle()[0]
+    view = AnimationView(scenario.name, fps=12,
+                         xlim=(float(corner[0]) - 0.1, max(float(np.max(record.series["X_front_m"])) + 0.3, 0.5)),
+                         ylim=(-0.1, float(corner[1]) + 0.1)) if animation else None
+    write_run_outputs(out, record, metrics, vtk=vtk,
+                      figures={"chute.png": snapshots, "edges.png": edges} if figures else None, animation=view)

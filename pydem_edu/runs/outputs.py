@@ -1,5 +1,6 @@
 """What every run driver records and writes the same way: log lines, snapshots of the discs, the
-machine's description, the final state and the VTK frames.
+machine's description, the final state, the VTK frames, and (``write_run_outputs``) every file of
+a finished run in one order.
 
 Snapshots (``frames``) are a dict of lists: ``time`` [s after release], ``centres`` (n, 2) and
 ``velocities`` (n, 2) of every disc, in float32 (a few hundred frames of thousands of discs stay
@@ -12,11 +13,19 @@ from __future__ import annotations
 import os
 import platform
 import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pydem_edu.simulation import Simulation
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from pydem_edu.runs.driver import SampledRun
 
 
 def log_line(message: str) -> None:
@@ -71,3 +80,46 @@ def write_vtk_frames(out: Path, sim: Simulation, frames: dict[str, list]) -> Non
 
     write_vtk_series(out / "vtk", frames["time"], frames["centres"], sim.discs.radius, frames["velocities"],
                      particle_index(sim))
+
+
+@dataclass(frozen=True)
+class AnimationView:
+    """How a run's animation frames the flow: its ``title``, the axes' limits [m], frames per second
+    (None: the writer's default)."""
+
+    title: str
+    xlim: tuple[float, float]
+    ylim: tuple[float, float]
+    fps: int | None = None
+
+
+def write_run_outputs(out: Path, run: SampledRun, metrics: dict, *, vtk: bool,
+                      tables: Mapping[str, dict] | None = None,
+                      figures: Mapping[str, Callable[[], Figure]] | None = None,
+                      animation: AnimationView | None = None) -> None:
+    """Every file of a finished run, in one order: ``timeseries.csv``, the kind's other ``tables``
+    (file name -> columns), ``final_state.npz``, ``vtk/`` (if ``vtk``), each of ``figures`` (file
+    name -> a function drawing it; called only here, so matplotlib is imported only when asked),
+    the animation (if ``animation``), and ``metrics.json`` last: its presence marks a finished run."""
+    from pydem_edu.io.files import write_csv, write_json
+
+    sim = run.sim
+    write_csv(out / "timeseries.csv", run.series)
+    for name, columns in (tables or {}).items():
+        write_csv(out / name, columns)
+    write_final_state(out, sim, run.frames, run.release_time)
+    if vtk:
+        write_vtk_frames(out, sim, run.frames)
+    if figures:
+        from pydem_edu.plot.snapshots import save_figure
+
+        for name, draw in figures.items():
+            save_figure(draw(), out / name, dpi=110)
+    if animation is not None:
+        from pydem_edu.plot.animation import write_animation
+
+        speeds = [np.hypot(*v.T) for v in run.frames["velocities"]]
+        options = {} if animation.fps is None else {"fps": animation.fps}
+        write_animation(out / "animation", run.frames["time"], run.frames["centres"], sim.discs.radius, speeds,
+                        sim.walls, title=animation.title, xlim=animation.xlim, ylim=animation.ylim, **options)
+    write_json(out / "metrics.json", metrics)
