@@ -21,14 +21,16 @@
 # * build the paper's particle types A, B and C and compute their shape factor S_f;
 # * measure the acceleration of a rolling disc and of sliding clumps on an incline and compare them
 #   with the closed forms below;
-# * see why the ability to roll decides how far the paper's avalanches run (A > B > C).
+# * see why the ability to roll decides how far the paper's avalanches run (A > B > C);
+# * find, with the sliders, the incline at which a disc starts to slip and a clump tips over.
 #
 # **Prerequisites**: tutorial 1 (the contact laws the bodies touch the incline with). Physics:
 # Coulomb friction, and the moment of inertia of a disc (for rolling without slipping).
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
 # with a background sweep: upper bounds):
-# quick version 1.6 s; full version (1.5 s of motion instead of 0.6 s) not measured.
+# quick version 3 s (1.7 s of CPU), the sliders' default run included; full version (1.5 s of motion
+# instead of 0.6 s) not measured.
 #
 # The paper's three particle types (section 3.2, Figure 3):
 #
@@ -159,6 +161,124 @@ print(f"figure: {OUT / '02_bodies.png'}")
 # sliders). This is the paper's section 3.2 in miniature: the
 # more a particle can roll, the further the avalanche runs (A > B > C).
 #
+# ## Paper and ours
+#
+# * **The paper's claim** (§3.2 [12], Figure 3): the shape factors are S_f = 1, 1.6 and 1.75 for
+#   A, B and C; "A-type particles are perfect discs and can roll without dissipating energy", B's
+#   "rather regular shape ... allows rolling", while C's hollows "favor tangling"; hence the greatest
+#   runout for discs (§3.2 [13]).
+# * **Ours**: S_f = 1.00, 1.60 and 1.74 (the first cell). On the 30° incline with δ = 25° the disc
+#   rolls at 3.269 m/s², the (2/3) g sin α = 3.270 of a disc that loses no energy on the way, and
+#   the clump and the pair slide at 0.943 m/s² (g(sin α − cos α tan δ) = 0.943), 3.47 times slower
+#   (above); the sliders below print the share friction takes. Lying on both discs, the B clump does
+#   not roll on this incline: with φm = δ = 35° it stays within 6.31 mm (Exercise 2).
+# * **Status**: rolling without dissipation holds for the disc; S_f holds for A and B, and C's
+#   1.74 is 0.01 below the paper's 1.75; whether B "allows rolling" depends on the slope: on a plane
+#   it can only tip over one of its discs, which needs a slope steeper than atan(d / 2R) = 31.0° for
+#   d = 1.2 R: not decided by the runs above, which are all at 30°.
+# * **Why**: the 0.01 is the rectangle's orientation. Ours is the smallest-area rectangle over all
+#   orientations (`ParticleShape.shape_factor`), which for two unequal discs turns a little away from
+#   their line of centres; aligned with that line the rectangle is (0.6 + 0.45) m by 0.6 m, 1.75.
+#   A two-disc body rolls only by lifting its centre of mass over the lower disc.
+# * **Test it**: in the sliders below, the B clump with δ = 45° (it cannot slide) on inclines of
+#   29.5° and 32.5°: it stays below its tipping angle (31.0°) and tumbles above it; change d/R and
+#   find the new angle. For the shape factor, compute the rectangle aligned with C's line of
+#   centres from `SHAPES["C (two discs)"].discs`, (x₁ + r₁ − x₀ + r₀) / (2 r₀), and compare it with
+#   the printed 1.74.
+#
+# ## Sliders: one body on an incline
+#
+# Opened in JupyterLab (`pip install -e ".[notebooks]"`), the next cell gives a menu for the body
+# and sliders for the incline's angle α, the friction δ (the particle's φm and the bed's δ alike,
+# so eq 3's min(φm, δ) is δ), the B clump's spacing d/R (1.2 is the paper's) and the duration, and
+# draws the distance the body travels down the incline against time beside the closed form that
+# applies: a disc rolls at (2/3) g sin α while tan α ≤ 3 tan δ and slips above; a clump or a pair
+# stays while tan α ≤ tan δ and slides above, unless α is steeper than its tipping angle, where it
+# tumbles over its lower disc (no closed form). The title gives the verdict, the fitted
+# acceleration and the share of the lost potential energy friction took. Things to look for: the
+# disc's acceleration that does not depend on δ until it slips; the clump that tips at
+# atan(d / 2R); the C pair, with its small disc down the slope here, that tips only above about
+# 51°. As a script, or without ipywidgets, the cell draws the default (the rolling disc) once.
+
+# %%
+try:
+    import ipywidgets
+except ImportError:  # a script, or the test environment: no widgets
+    ipywidgets = None
+
+BODIES = ("A (disc)", "B (clump)", "C (pair)")
+
+
+def incline_motion(shape: ParticleShape, alpha_deg: float, delta_deg: float, duration: float):
+    """A body of ``shape`` (rigid) set at rest on an incline of ``alpha_deg``, lying on its discs, with
+    phi_m = delta = ``delta_deg``: (times [s], distance down the incline [m], tipping angle [deg], the
+    share of the lost potential energy friction took)."""
+    slope = math.radians(alpha_deg)
+    along, up = np.array([math.cos(slope), -math.sin(slope)]), np.array([math.sin(slope), math.cos(slope)])
+    tilt = 0.0
+    if len(shape.discs) == 2:  # lie on both discs, as in slide_or_roll
+        (x0, _, r0), (x1, _, r1) = shape.discs
+        tilt = math.asin((r1 - r0) / (x1 - x0))
+    lowest = min(x * math.sin(tilt) + y * math.cos(tilt) - r for x, y, r in shape.discs)
+    grain = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=delta_deg)
+    body = ParticleShape("clump" if shape.kind == "cluster" else shape.kind, shape.discs).make(
+        grain, position=tuple(-lowest * up * 1.0005), angle=-slope + tilt)
+    sim = Simulation([body], [Segment(tuple(-2.0 * along), tuple(60.0 * along), grain, side="left")],
+                     particle_model=model, wall_model=model)
+    # the body tips once the vertical through its centre of mass passes the lower disc's contact
+    centres, radii, centre = sim.disc_positions, sim.discs.radius, sim.bodies.position[0].copy()
+    lower = int(np.argmax(centres @ along))
+    contact = centres[lower] - radii[lower] * up
+    tipping = math.degrees(math.atan2(float((contact - centre) @ along), float((centre - contact) @ up)))
+    times, travelled = [0.0], [0.0]
+    every = max(1, round(0.01 / sim.dt))
+    while sim.time < duration:
+        sim.run(steps=every)
+        times.append(sim.time)
+        travelled.append(float((sim.bodies.position[0] - centre) @ along))
+    drop = float(sim.bodies.mass[0] * g * (centre[1] - sim.bodies.position[0, 1]))  # [J per m]
+    return np.array(times), np.array(travelled), tipping, sim.energy.dissipated_friction / drop if drop > 0 else 0.0
+
+
+def draw_incline(body="A (disc)", alpha=30.0, delta=25.0, d_over_R=1.2, duration=1.0):
+    shape = {"A (disc)": ParticleShape.disc(0.3), "B (clump)": ParticleShape.clump_pair(0.3, d_over_R * 0.3),
+             "C (pair)": SHAPES["C (two discs)"]}[body]
+    t, s, tipping, friction_share = incline_motion(shape, alpha, delta, duration)
+    sin_a, cos_a = math.sin(math.radians(alpha)), math.cos(math.radians(alpha))
+    tan_a, tan_d = math.tan(math.radians(alpha)), math.tan(math.radians(delta))
+    if body == "A (disc)":
+        verdict, a_theory = ("rolls", 2.0 / 3.0 * g * sin_a) if tan_a <= 3.0 * tan_d else ("slips", g * (sin_a - cos_a * tan_d))
+    elif alpha > tipping:
+        verdict, a_theory = f"tips over (tipping angle {tipping:.1f} deg)", None
+    else:
+        verdict, a_theory = ("stays", 0.0) if tan_a <= tan_d else ("slides", g * (sin_a - cos_a * tan_d))
+    late = t > 0.2 * duration
+    fitted = 2.0 * np.polyfit(t[late], s[late], 2)[0]
+    _, ax = plt.subplots(figsize=(6.5, 4), layout="constrained")
+    ax.plot(t, s, label=f"{body}: fitted a = {fitted:.3f} m/s^2")
+    if a_theory is not None:
+        ax.plot(t, 0.5 * a_theory * t**2, "k--", lw=1, label=f"closed form: {verdict}, a = {a_theory:.3f} m/s^2")
+    ax.set(xlabel="time [s]", ylabel="distance down the incline [m]",
+           title=f"alpha = {alpha:g} deg, delta = {delta:g} deg: {verdict}\nfriction took "
+                 f"{100 * friction_share:.3f} % of the potential energy lost")
+    ax.title.set_fontsize(10)
+    ax.legend(fontsize=8)
+    plt.show()
+    return fitted, friction_share
+
+
+if ipywidgets is not None:
+    ipywidgets.interact(draw_incline, body=list(BODIES),
+                        alpha=ipywidgets.FloatSlider(value=30.0, min=5.0, max=60.0, step=0.5),
+                        delta=ipywidgets.FloatSlider(value=25.0, min=0.0, max=60.0, step=0.5),
+                        d_over_R=ipywidgets.FloatSlider(value=1.2, min=0.2, max=1.9, step=0.1),
+                        duration=ipywidgets.FloatSlider(value=1.0, min=0.5, max=3.0, step=0.25))
+else:
+    fitted, friction_share = draw_incline()
+    print(f"rolling disc: a = {fitted:.3f} m/s^2, friction took {100 * friction_share:.3f} % of the potential energy lost "
+          "(the sliders need ipywidgets: pip install -e \".[notebooks]\")")
+
+# %% [markdown]
 # ## Exercises
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values

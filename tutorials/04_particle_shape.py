@@ -37,14 +37,17 @@
 #
 # Models 1, 2 and 3 of Table 2 differ only in the particles' shape: A discs, B clumps (two discs
 # 1.2 R apart), C pairs of unequal discs; φm = δ = 25°, CR = 1 everywhere. The paper finds that
-# the runout falls from A to C (L = 1196, 1123, 842 m), and its Figure 5 shows *when* friction
-# does its work: the three frictional work rates grow alike, peak as the mass reaches the flat,
-# and then fall off fastest for C, whose pairs cannot roll and pack into a compact deposit, while
-# the discs roll on and go on dissipating slowly. The figure does not say that the more elongated
-# particles lose more to friction in all, and our paper-scale runs give about equal totals
-# (8.7, 7.4 and 8.7 GJ per metre of thickness for A, B and C, in the runs of 2026-12-14, before the
-# engine corrections of 2026-12-15): with CR = 1 friction is the only sink, so it ends up taking
-# nearly all of the potential energy the mass loses, whatever the shape.
+# the runout falls from A to C (L = 1196, 1123, 842 m; our means over five packings at paper
+# scale: 1464 ± 136, 1049 ± 66 and 893 ± 62 m, mean ± standard deviation,
+# docs/results/table2_ensemble.md), and its Figure 5 shows *when* friction does its work: the
+# three frictional work rates grow alike, peak as the mass reaches the flat, and then fall off
+# fastest for C, whose pairs cannot roll and pack into a compact deposit, while the discs roll on
+# and go on dissipating slowly. The figure does not say that the more elongated particles lose
+# more to friction in all, and our paper-scale runs gave about equal totals (8.7, 7.4 and 8.7 GJ
+# per metre of thickness for A, B and C, in the single runs of 2026-12-14, before the engine
+# corrections of 2026-12-15; the ensemble does not tabulate the totals, the full version prints
+# them for the runs it draws): with CR = 1 friction is the only sink, so it ends up taking nearly
+# all of the potential energy the mass loses, whatever the shape.
 #
 # The quick version (the default) runs the same three shapes in `small_avalanche`, the paper's
 # set-up shrunk about twenty-fold (a few seconds each); `PYDEM_EDU_FULL=1` runs the paper's
@@ -65,6 +68,7 @@ from pydem_edu import Material, Segment, Simulation
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.plot import draw_discs, draw_walls
+from pydem_edu.plot.notebook import animation_of, show_file
 from pydem_edu.scenarios import follow_to_rest, small_avalanche
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
@@ -129,18 +133,25 @@ else:
 # mass shortest. With fifty particles the fronts are ragged: a few grains bounce ahead, so a front
 # says little about the mass behind it.
 #
-# At paper scale (the full version, in the runs of 2026-12-14, before the engine corrections of
-# 2026-12-15; docs/results/table2.md has the current runs and docs/section3.md what moved) the order
-# is the paper's: L = 1281, 1147 and 804 m for A, B and C (paper 1196, 1123, 842; the later runs of
-# docs/results/table2.md, being regenerated after the start-up fix, give other values in the same
-# order). The total frictional work is about the same for the three shapes (8.7, 7.4 and 8.7 GJ per
-# metre of thickness): with CR = 1 friction is the only sink, so it takes nearly all of the
-# potential energy the mass loses.
-# What shape changes is *when*: the three rates grow alike, peak as the mass reaches the flat
-# (about 15 s in ours, 10–12 s in the paper), and then fall off fastest for C, whose pairs pack
-# and stop, while the discs roll on and dissipate slowly for another 20 s: the paper's Figure 5.
-# The window's velocity profile shows the paper's Figure 4: the pairs flow as a dense layer about
-# 3 m thick at a near-constant 47 m/s, the discs as a dilute, 30 m thick cloud.
+# At paper scale the order is the paper's. Table 2's ensemble (docs/results/table2_ensemble.md:
+# five packings per model, run on 2026-12-15 after the engine corrections and the start-up fix)
+# gives, as mean ± standard deviation over the packings, L = 1464 ± 136, 1049 ± 66 and 893 ± 62 m
+# for A, B and C (paper 1196, 1123, 842) and G = 26.1 ± 0.29°, 30.6 ± 0.25° and 33.1 ± 0.12°
+# (paper 25.7°, 29.2°, 31.9°); docs/section3.md tests the order on these means. The single runs
+# of 2026-12-14 behind the full version's figure in docs/results/tutorials.md, before those
+# corrections, gave L = 1281, 1147 and 804 m: each within 1.5 standard deviations of today's
+# mean, which is what one realization is worth. In those runs the total frictional work was about
+# the same for the three shapes (8.7, 7.4 and 8.7 GJ per metre of thickness): with CR = 1 friction
+# is the only sink, so it takes nearly all of the potential energy the mass loses.
+# What shape changes is *when*: in those runs the three rates grow alike, peak as the mass reaches
+# the flat (about 15 s in ours, 10–12 s in the paper), and then fall off fastest for C, whose pairs
+# pack and stop, while the discs roll on and dissipate slowly for another 20 s: the paper's
+# Figure 5. The window's velocity profile shows the paper's Figure 4: the pairs flow as a dense
+# layer about 3 m thick at a near-constant 47 m/s, the discs as a dilute, 30 m thick cloud (the
+# runs of 2026-12-14). The ensemble's window gives V_m = 44 ± 1.3, 45.4 ± 0.91 and
+# 46.6 ± 0.23 m/s for A, B and C (paper about 47 m/s for all three) and a coordination number
+# ζ = 0 ± 0, 0.0536 ± 0.04 and 0.34 ± 0.33 (paper 0.2, 0.2 and 2.4): the denser the flow, the more
+# contacts, as in the paper, but ten times fewer of them.
 #
 # Reading the full version's deposit panel: the x axis starts at the foot of the arc (x = 0, where
 # the horizontal plane begins), but the L in the legend is Table 2's runout, measured from the
@@ -177,6 +188,57 @@ else:
                                  "L in the legend from the box's upslope corner, x from the foot of the arc")
     figure.savefig(OUT / "04_particle_shape.png", dpi=110)
     print(f"figure: {OUT / '04_particle_shape.png'}; each model's own figures in {RUNS}/model1-3")
+
+# %% [markdown]
+# ## The flow itself: Figure 4 and an animation
+#
+# Each paper-scale run writes `avalanche.png`, drawn like the paper's Figure 4: three snapshots of
+# the whole mass, the velocity vectors of the grains in the 20 m window on the slope at t_s ≈ 15 s,
+# and the window's velocity profile. The full version shows it here for models 1–3, and the run's
+# animation beside it when the run wrote one: `pydem-edu run model1 --out DIR` does (an MP4 with
+# ffmpeg, else a GIF), `pydem-edu table2` and this tutorial's `run_table2` do not (they skip the
+# animations to save time), so point `PYDEM_EDU_RUNS` at runs made with `pydem-edu run` to see
+# them. In a notebook the files appear inline; as a script the cell prints where they are. The
+# quick version's small avalanches write no files: its figure above is all they draw.
+
+# %%
+if QUICK:
+    print("quick version: the small avalanches write no files (PYDEM_EDU_FULL=1 shows each model's avalanche.png)")
+else:
+    for name, run in runs.items():
+        show_file(run.directory / "avalanche.png", f"{name}: snapshots and the window's velocity vectors (Figure 4)")
+        show_file(animation_of(run.directory), f"{name}: animation")
+
+# %% [markdown]
+# ## Paper and ours
+#
+# * **The paper's claim** (§3.2 [13], Figures 4–5, Table 2 models 1–3; §3.5 [17]): "the greatest
+#   runout distance L and the lowest travel angles F and G ... are reached for circular particles",
+#   G increases with the shape factor (25.7°, 29.2°, 31.9° for A, B, C; L = 1196, 1123, 842 m);
+#   the flow becomes denser and thinner with S_f (ζ = 0.2 for A and B, 2.4 for C, whose pairs slide
+#   as a 3 m layer), at about the same V_m of 47 m/s; C's frictional work rate falls off fastest.
+# * **Ours**: in the small avalanche above the centre of mass ends at 28.9, 19.0 and 12.0 m for
+#   A, B and C (A and B at the 30 s limit, the discs still rolling), and over three packings every
+#   disc run carries its centre further than every pair run (Exercise 3). At paper scale
+#   (docs/results/table2_ensemble.md, five packings per model, mean ± sd): L = 1464 ± 136,
+#   1049 ± 66, 893 ± 62 m; G = 26.1 ± 0.29°, 30.6 ± 0.25°, 33.1 ± 0.12°; V_m = 44 ± 1.3,
+#   45.4 ± 0.91, 46.6 ± 0.23 m/s; ζ = 0 ± 0, 0.0536 ± 0.04, 0.34 ± 0.33.
+# * **Status**: the §3.5 statement on shape, L3 < L2 < L1 and G1 < G2 < G3, **holds** on the
+#   means, each step resolved beyond two standard errors (docs/results/table2_ensemble.md,
+#   statement (b); docs/section3.md, "Where it stands"). G is within 10 % of the paper's for all
+#   three, L for B and C; the discs' L is 22 % beyond the paper's (model 1 is one of the ensemble's
+#   four misses). The denser flow of C holds in its order (ζ rises from A to C), not in its size:
+#   our ζ is about ten times lower.
+# * **Why** (docs/section3.md lists the candidates, none measured yet): the discs run out in a
+#   dilute, saltating flow with CR = 1, where any damping PFC2D applied without saying so would act
+#   most; our stiffness (6e8 N/m, the paper's cannot be used: tutorial 3); PFC2D's contact
+#   detection; for ζ, the window's definition and how contacts are counted in it.
+# * **Test it**: the unstated damping. Run the quick avalanche of A and of C with a little of it,
+#   `small_avalanche(n_rows=4, n_columns=12, particle_type="A", CRd=1.0, CRs=1.0,
+#   damping=CundallLocalDamping(0.03))` (import `CundallLocalDamping` from `pydem_edu`; tutorial 7),
+#   with `follow_to_rest` as above: if the discs' centre of mass loses a larger share of its run
+#   than the pairs' does, a hidden damping would bring model 1 nearer the paper and move model 3
+#   less.
 
 # %% [markdown]
 # ## Exercises

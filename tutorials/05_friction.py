@@ -72,6 +72,7 @@ from scipy.integrate import solve_ivp
 from contact_laws import ContactModel, Coulomb, HystereticCR
 from pydem_edu import Clump, Material, Simulation, slope_arc_flat
 from pydem_edu.io.files import tutorial_output_directory
+from pydem_edu.plot.notebook import animation_of, show_file
 from pydem_edu.scenarios import at_rest, follow_to_rest, small_avalanche
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
@@ -150,23 +151,34 @@ else:
 # `seed=` values to `small_avalanche` (or run `pydem-edu sweep` over `seed`) and look at the spread,
 # or run the full version, whose models 3-9 at paper scale are in docs/results/table2.md.
 #
-# At paper scale (the full version, in the runs of 2026-12-14, before the engine corrections of
-# 2026-12-15; docs/results/table2.md has the current runs and docs/section3.md what moved: the same
-# two findings hold there) two of the paper's findings come out and one does not:
+# At paper scale two of the paper's findings come out and one is not decided. The numbers are
+# the means ± standard deviations of Table 2's ensemble (docs/results/table2_ensemble.md: five
+# packings per model, run on 2026-12-15 after the engine corrections and the start-up fix;
+# docs/section3.md tests the statements on them); the single runs of 2026-12-14 behind the full
+# version's figures in docs/results/tutorials.md, before those corrections, are in brackets.
 #
-# - V_m falls with friction, from 46.8 m/s at 25° to 42.2 m/s at 29°, and then stays level (42.3 at
-#   30° and 32.5°; paper 47.5 falling to 43); G rises slightly, from 33.2° to 34.7° (paper 31.9° to
-#   34.8°).
-# - The basal friction δ sets the flow, φm hardly does: with δ = 25° (models 3 and 11, φm = 25° and
-#   35°) the pairs slide as one dense plug about 3 m thick at 46–48 m/s and leave the same thick
-#   deposit; with δ = 30° or 35° (models 12 and 9) the flow is 20 m thick and sheared, from
+# - V_m falls with friction, from 46.6 ± 0.23 m/s at 25° to 41.9 ± 0.5 m/s at 28° and
+#   42.3 ± 0.88 m/s at 29°, and then stays level (42.7 ± 1, 42 ± 0.66 and 42.6 ± 0.45 m/s at 30°,
+#   32.5° and 35°; paper 47.5 falling to 43) [46.8 to 42.2 m/s at 29°, then 42.3]; G rises
+#   slightly, from 33.1 ± 0.12° to 34.8 ± 0.16° (paper 31.9° to 34.8°) [33.2° to 34.7°], a slope of
+#   0.12 ± 0.02 degree per degree of friction, half the paper's 0.24 ± 0.04.
+# - The basal friction δ sets the flow, φm hardly does: with δ = 25° (models 3, 10 and 11, φm = 25°,
+#   30° and 35°) V_m = 46.6 ± 0.23, 46.8 ± 0.14 and 46.8 ± 0.055 m/s and G = 33.1° in all three;
+#   with φm = 35° and δ = 30° (model 12) V_m = 42.2 ± 0.52 m/s and G = 34.3 ± 0.18°, close to model 8
+#   (φm = δ = 30°: 42.7 ± 1 m/s, 34.5 ± 0.082°), as the paper finds. In the runs of 2026-12-14 the
+#   pairs slid at δ = 25° (models 3 and 11) as one dense plug about 3 m thick and left the same
+#   thick deposit; at δ = 30° and 35° (models 12 and 9) the flow was 20 m thick and sheared, from
 #   15–20 m/s at the bed to 55–60 m/s at its top, as in the paper's Figure 6b, and the deposit
-#   begins higher, on the arc.
-# - L and F do not follow a smooth curve: neighbouring angles differ by up to 100 m (28°: 843 m,
-#   between 938 m at 27° and 947 m at 29°). Each model is one realization whose front is a few
-#   grains thrown ahead, so this is scatter as much as physics (the paper's own L jumps by 60 m
-#   between 28° and 29°). Our coordination number ζ stays at 0.02–0.16 where the paper's falls from
-#   2.4 (docs/section3.md).
+#   began higher, on the arc.
+# - L and F do not follow a smooth curve, and the ensemble cannot say whether L rises: L = 893 ± 62,
+#   860 ± 63, 891 ± 74, 957 ± 32, 943 ± 18, 893 ± 14, 941 ± 43 and 918 ± 83 m from 25° to 35° (paper
+#   842 to 988 and back to 870), a least-squares slope of 4.4 ± 2.9 m per degree: not resolved
+#   (the paper's own eight values give 4.6 ± 5.7, not resolved either). [The single runs jumped by
+#   up to 100 m between neighbouring angles: 843 m at 28°, between 938 m at 27° and 947 m at 29°.]
+#   The front is a few grains thrown ahead, and one realization of it scatters by tens of metres.
+#   σ rises as the paper's does, from 62.1 ± 5.7 m at 25° to 98.2 ± 8.3 m at 35° (paper 58.9 to
+#   92.9). Our coordination number ζ falls from 0.34 ± 0.33 at 25° to 0.017 ± 0.0096 at 35°, about
+#   ten times below the paper's 2.4 to 0.1 [0.02–0.16].
 #
 # In the full version's flows figure (`05_friction_flows.png`), as in tutorial 4, the L of the
 # legend is measured from the box's upslope corner (x = −383.2 m), while the x axis starts at the
@@ -203,6 +215,58 @@ else:
     figure.savefig(OUT / "05_friction_flows.png", dpi=110)
     print(f"figures: {OUT / '05_friction.png'} (Figure 7), {OUT / '05_friction_flows.png'} (Figure 6); "
           f"each model's own snapshots in {RUNS}")
+
+# %% [markdown]
+# ## The flows: Figures 4c and 6a–d, and animations
+#
+# Each paper-scale run writes `avalanche.png`, drawn like the paper's Figures 4 and 6: three
+# snapshots of the mass, the velocity vectors in the 20 m window at t_s ≈ 15 s, and the window's
+# velocity profile. The full version shows it for the models of Figures 4c and 6a–d (3, 6, 9, 11
+# and 12), with each run's animation when the run wrote one (runs made with `pydem-edu run`; the
+# Table 2 runner skips animations: tutorial 4 explains). In a notebook the files appear inline; as
+# a script the cell prints where they are. The quick version's small avalanches write no files.
+
+# %%
+if QUICK:
+    print("quick version: the small avalanches write no files (PYDEM_EDU_FULL=1 shows each model's avalanche.png)")
+else:
+    for label, name in shown.items():
+        show_file(runs[name].directory / "avalanche.png", f"{label}: snapshots and the window's velocity vectors")
+        show_file(animation_of(runs[name].directory), f"{label}: animation")
+
+# %% [markdown]
+# ## Paper and ours
+#
+# * **The paper's claim** (§3.3 [14]–[15], Figures 6–7, Table 2 models 3–12): ζ and V_m fall with
+#   φm = δ until about 29° and then stay level (ζ = 0.2, V_m = 43 m/s); "friction angles have little
+#   influence on the position of the center of mass" (G rises slightly, 31.9° to 34.8°), while the
+#   spreading grows (σ from 59 m to more than 90 m) and F falls; models 10–12 show "the prominent
+#   role of the basal friction δ and the limited influence of interparticle friction". §3.5 [17]
+#   counts δ among the three prominent parameters.
+# * **Ours**: in the small avalanche above G = 25.5°, 27.7°, 27.5° and 25.3° at 20°, 25°, 30° and 35°
+#   and the front falls from 31.6 m at 25° to 25.0 m at 35°; over three packings (Exercise 2) the mean G rises by
+#   3.53° from 20° to 35°, against a standard error of 2.11°. At paper scale
+#   (docs/results/table2_ensemble.md, five packings, mean ± sd): G = 33.1 ± 0.12° at 25° to
+#   34.8 ± 0.16° at 35°; V_m = 46.6 ± 0.23 m/s at 25°, 41.9–42.7 m/s from 28° on; σ = 62.1 ± 5.7 m to
+#   98.2 ± 8.3 m; L between 860 ± 63 and 957 ± 32 m with no trend; models 10 and 11 (δ = 25°) like
+#   model 3, model 12 (δ = 30°) like model 8.
+# * **Status** (docs/results/table2_ensemble.md, statement (a); docs/section3.md, "Where it
+#   stands"): G rises with φm = δ: **holds** (0.12 ± 0.02 °/deg, half the paper's 0.24 ± 0.04);
+#   V_m falls until about 28° and then levels off: **holds**; L rises with friction: **not decided**
+#   (4.4 ± 2.9 m/deg, and the paper's own values give 4.6 ± 5.7); δ, not φm, sets the flow:
+#   **holds** on V_m and G (model 12's L, 893 ± 18 m, is 13 % short of the paper's 1029 m); ζ falls,
+#   but about ten times below the paper's. In the small avalanche the rise of G is not resolved
+#   with three packings (3.53° against a standard error of 2.11°: below the two standard errors the
+#   ensemble asks for).
+# * **Why**: for the half slope of G and the low ζ, docs/section3.md lists candidates, none
+#   measured yet: the stiffness (6e8 N/m; the paper's value is not usable), PFC2D's contact detection
+#   and any damping it applied, the window's definition of ζ. For L, the paper's values are single
+#   realizations, and ours scatter by 14–83 m (one sd) from one packing to the next: differences of
+#   10 % between its models are within one realization's scatter. The small avalanche has 30 pairs
+#   in three layers: a thin flow, with little room for the velocity gradient that friction builds.
+# * **Test it**: Exercise 2 with more packings, `SEEDS = tuple(range(1, 9))` (a second or two per
+#   run): does the rise of G in the small avalanche come out beyond two standard errors, as it does
+#   at paper scale?
 
 # %% [markdown]
 # ## Exercises

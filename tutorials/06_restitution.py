@@ -22,6 +22,8 @@
 # * follow where the energy goes with the ledger: friction against normal impacts;
 # * see why a lasting contact dissipates nothing through eqs 8–9, and what that means for a dense
 #   flow;
+# * see how an unstated detail, the normal force that limits sliding in eq 6, decides whether the
+#   paper's restitution results come out at paper scale;
 # * check that the time step resolves an impact's CR, and work out how much of a grazing impact's
 #   energy restitution can take (the exercises).
 #
@@ -60,6 +62,7 @@ from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.measure.impacts import normal_impact
 from pydem_edu.plot import draw_discs, draw_walls
+from pydem_edu.plot.notebook import animation_of, show_file
 from pydem_edu.scenarios import at_rest, follow_to_rest, small_avalanche
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
@@ -101,22 +104,40 @@ else:
 # Where the energy goes tells the story: with CR = 1 only friction dissipates; lowering CRs makes
 # every impact on the bed lose 80 % of its normal energy, the mass stays in contact with the bed and
 # friction acts on it all the time; lowering CRd as well removes the agitation between grains.
-# In our runs models 14 and 15 nearly coincide: once the bed takes the energy, the grains' own
-# rebound has little left to act on. The paper's model 15 runs much shorter than its model 14; our
-# paper-scale runs (docs/results/table2.md) do not reproduce that either (docs/section3.md).
+# In these small runs models 14 and 15 nearly coincide (the centre of the mass stops at 7.3 m in
+# both): once the bed takes the energy, the grains' own rebound has little left to act on. The
+# paper's model 15 runs much shorter than its model 14, and at paper scale ours does too (below):
+# three layers of pairs do not build the velocity gradient across the flow that, the paper says,
+# gives CRd energetic impacts to act on.
 #
-# The full version's figure shows why (in the runs of 2026-12-14, before the engine corrections of
-# 2026-12-15; the current runs of docs/results/table2.md give the same picture: G = 33.0-33.2°,
-# V_m 46.6-47.1 m/s). At paper scale our four deposits lie on top of each other
-# (G = 33.2° in all four; the paper's G rises from 31.9° to 42.6°), and so do the four curves of
-# frictional work: the C-type mass slides down as one dense layer, 3 m thick, at 46–48 m/s, in
-# lasting contact with the bed and between its pairs. A lasting contact is not an impact: the
-# hysteretic law (eqs 8–9) takes energy only when an overlap is loaded and unloaded, so with
-# CRs = 0.2 the impacts with the bed dissipate only 0.07 GJ per metre of thickness, against
-# 8.7 GJ/m by friction. What the low coefficients do remove is the spray of grains that bounce ahead
-# of the mass at CR = 1: that is why the front, and L, fall from 804 m to 676–704 m while the bulk
-# does not move. The paper's PFC2D flow at CRs = 0.2 was slower (V_m = 38.8 m/s against 46.6 in
-# ours) and thicker; docs/section3.md lists what may cause the difference.
+# At paper scale the paper's restitution results come out, on the means of Table 2's ensemble
+# (docs/results/table2_ensemble.md: five packings per model, run on 2026-12-15; mean ± standard
+# deviation): L = 893 ± 62, 705 ± 13, 823 ± 54 and 599 ± 17 m for models 3, 13, 14 and 15 (paper
+# 842, 714, 791, 538); G = 33.1 ± 0.12°, 33.1 ± 0.015°, 38 ± 0.12° and 42.7 ± 0.13° (paper 31.9°,
+# 31.9°, 38°, 42.6°); V_m = 46.6 ± 0.23, 46.1 ± 0.66, 39.7 ± 0.63 and 35.1 ± 1.5 m/s (paper 47.5,
+# 47.2, 38.8, 33.3). A low CRd alone (model 13) leaves the centre of mass where model 3 puts it and
+# shortens the front; a low CRs (model 14) slows the grains at the bed and stops the centre higher;
+# both (model 15) give the shortest, most compact deposit.
+#
+# It was not always so, and why is a lesson in what a paper leaves unsaid. The single runs of
+# 2026-12-14 behind the full version's figure in docs/results/tutorials.md gave four deposits on
+# top of each other (G = 33.2° in all four) and V_m = 46.6 m/s at CRs = 0.2: the C-type mass slid
+# down as one dense layer, 3 m thick, in lasting contact with the bed and between its pairs. A
+# lasting contact is not an impact: the hysteretic law (eqs 8–9) takes energy only when an overlap
+# is loaded and unloaded (Exercise 3), so with CRs = 0.2 the impacts with the bed dissipated only
+# 0.07 GJ per metre of thickness, against 8.7 GJ/m by friction, and the low coefficients removed
+# little more than the spray of grains bouncing ahead of the mass (L fell from 804 m to
+# 676–704 m). What changed since is which normal force limits sliding in eq 6 (docs/paper-notes.md,
+# the rebound law). PFC2D imposed eqs 8–9 by adding external forces to its contacts, which still
+# held their elastic force K_n U_n; if its Coulomb test used that force, a contact with CR = 0.2
+# that has begun to unload resists sliding with the elastic force, up to 1/CR = 5 times the force
+# the grains feel: for a grain that has bounced on the bed, a friction coefficient of up to
+# tan δ / CRs = 2.3 instead of tan 25° = 0.47. The section 3 scenarios now take that reading
+# (`slip_limit_force="elastic"`), and with it the bed holds back the grains of models 14 and 15.
+# The runs of 2026-12-14 had the other reading, `"applied"` (the force the grains feel), which is
+# the contact model's default and the one the quick version above uses; the engine corrections of
+# 2026-12-15 alone did not bring the effect back (with the applied reading the corrected engine
+# still gave V_m ≈ 47 m/s in models 3, 13, 14 and 15 alike: docs/section3.md).
 
 # %%
 if QUICK:
@@ -142,6 +163,57 @@ else:
                                  "L in the legend from the box's upslope corner, x from the foot of the arc")
     figure.savefig(OUT / "06_restitution.png", dpi=110)
     print(f"figure: {OUT / '06_restitution.png'}; each model's own figures (snapshots as in Figure 8) in {RUNS}")
+
+# %% [markdown]
+# ## The flows: Figures 4c and 8, and animations
+#
+# Each paper-scale run writes `avalanche.png`, drawn like the paper's Figure 8: three snapshots of
+# the mass, the velocity vectors in the 20 m window at t_s ≈ 15 s, and the window's velocity
+# profile. The full version shows it for models 3, 13, 14 and 15, with each run's animation when the
+# run wrote one (runs made with `pydem-edu run`; the Table 2 runner skips animations: tutorial 4
+# explains). In a notebook the files appear inline; as a script the cell prints where they are. The
+# quick version's small avalanches write no files.
+
+# %%
+if QUICK:
+    print("quick version: the small avalanches write no files (PYDEM_EDU_FULL=1 shows each model's avalanche.png)")
+else:
+    for name, run in runs.items():
+        show_file(run.directory / "avalanche.png", f"{name}: snapshots and the window's velocity vectors")
+        show_file(animation_of(run.directory), f"{name}: animation")
+
+# %% [markdown]
+# ## Paper and ours
+#
+# * **The paper's claim** (§3.4 [16], Figure 8, Table 2 models 13–15; §3.5 [17]): a low CRd alone
+#   (model 13) changes little against model 3; a low CRs (model 14) slows the grains at the bed
+#   (V_m = 38.8 m/s) and raises G to 38°; both (model 15) give the shortest runout (L = 538.5 m,
+#   G = 42.6°); "the control of CRs on the runout distance and on the deposit characteristics
+#   appears to be stronger than that of the friction angle δ", and CRd matters only "when the
+#   velocity gradient within the flow is high enough".
+# * **Ours**: in the small avalanche above the centre of the mass stops at 14.2, 9.2, 7.3 and
+#   7.3 m for models 3, 13, 14 and 15, and friction takes 6.78–7.44 MJ in every case against at most
+#   0.60 MJ in the normal impacts. At paper scale (docs/results/table2_ensemble.md, five packings,
+#   mean ± sd): L = 893 ± 62, 705 ± 13, 823 ± 54, 599 ± 17 m; G = 33.1 ± 0.12°, 33.1 ± 0.015°,
+#   38 ± 0.12°, 42.7 ± 0.13°; V_m = 46.6 ± 0.23, 46.1 ± 0.66, 39.7 ± 0.63, 35.1 ± 1.5 m/s.
+# * **Status** (docs/results/table2_ensemble.md, statements (c) and (d); docs/section3.md, "Where it
+#   stands"): CRd matters only when CRs < 1, L15 < L13 < L14: **holds**, with effect sizes near the
+#   paper's (G14 − G13 = 4.88 ± 0.055°, paper 6.1°; V_m14 / V_m3 = 0.851 ± 0.0063, paper 0.817;
+#   L15 / L14 = 0.727 ± 0.024, paper 0.681). CRs = 0.2 shortens the flow more than raising δ does:
+#   **holds** against δ = 28–35°, **not decided** against 26° and 27° (L = 860 ± 63 and
+#   891 ± 74 m, within the spread of model 14's 823 ± 54 m). In the small avalanche CRd adds nothing
+#   once CRs = 0.2 (models 14 and 15 stop together): there the paper's CRd effect **does not hold**.
+# * **Why**: at paper scale the agreement rests on a reading the paper does not state, the elastic
+#   force K_n U_n in the slip test of eq 6 (above; docs/paper-notes.md); with the other reading the
+#   runs of 2026-12-14 lost the effect of CRs. The small avalanche uses the other reading, and its
+#   flow is three pairs thick, with little velocity gradient for CRd to act on.
+# * **Test it**: the reading. In Exercise 3, add `slip_limit_force="elastic"` to the two
+#   `ContactModel(...)` (a few seconds): does the pair with CRs = 0.2 still slide like a block, and
+#   with CRs = 1? Then in the small avalanche: give `small_avalanche` the contact models
+#   `particle_model=ContactModel(HystereticCR(CR=crd), Coulomb(), slip_limit_force="elastic")` and
+#   `wall_model=ContactModel(HystereticCR(CR=crs), Coulomb(), slip_limit_force="elastic")` for the
+#   four cases of the first cell (a second or two each): do models 14 and 15 part, and does the
+#   ledger's split between friction and the normal impacts change?
 
 # %% [markdown]
 # ## Exercises

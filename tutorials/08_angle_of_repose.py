@@ -142,6 +142,32 @@ print(f"figure: {OUT / '08_repose_against_friction.png'}")
 # version's 200-particle heaps are noisier and level off lower, at about 23–26°.
 
 # %% [markdown]
+# ## Paper and ours
+#
+# * **The paper's claim** (§4.2 [19], Table 5): φm was "set indirectly", by reproducing the angle of
+#   repose of a pile on a horizontal plane covered with fixed particles: φm = 28.5° gives 33.5° for
+#   the vestolen clumps, φm = 26° gives 28° for the glass beads. The calibration assumes that φm
+#   sets the angle.
+# * **Ours**: the quick heaps above stand at 24.5° (vestolen, φm = 28.5°) and 9.2° (glass, 26°);
+#   the vestolen heap gives 12.0°, 22.7°, 24.5° and 26.3° at φm = 10°, 20°, 28.5° and 45°. At full
+#   size (docs/results/section4.md, three packings of 400): 28.3° ± 1.3° and 14.3° ± 0.7°. The full
+#   version's scan (docs/results/tutorials.md) levels off at about 28° from φm = 25° on, and the
+#   calibration reports the paper's 33.5° as not reachable. Pouring with Cundall damping χ = 0.3
+#   raises the glass heap from 9.2° to 29.4° (Exercise 1).
+# * **Status**: **does not hold** with our procedure: at the paper's φm our heaps are 5° (vestolen)
+#   and 14° (glass) flatter than the paper's, and above φm ≈ 25° φm no longer sets the angle, so no
+#   φm gives 33.5° (docs/section4.md, "Where it stands").
+# * **Why**: once the contacts hardly slide, a heap of rigid, nearly round grains fails by rolling,
+#   which friction does not resist (above). How the paper's piles were made is not said: the damping
+#   while the heap forms (Exercise 1: more than 20° for the glass heap) and the roughness of the base
+#   (Exercise 2) move the angle more than φm does; the glass beads' CRd = 0.85 is our choice; a
+#   rolling resistance, which the paper does not mention, would raise the plateau.
+# * **Test it**: the damping, on the vestolen heap. Set `POUR_CHI = 0.7` (PFC2D's default for
+#   quasi-static problems) and the material of Exercise 1 to `"vestolen"`: does a damped pour bring
+#   the heap near 33.5°, and does φm then set the angle again (add a `phi_m=` to the scenario)? From
+#   the shell: `pydem-edu repose --material vestolen --pour-damping 0.7 --calibrate 33.5`.
+
+# %% [markdown]
 # ## Exercises
 #
 # Each exercise is a thing to change and a checkpoint: the cell's `assert` holds for the values

@@ -28,8 +28,9 @@
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
 # with a background sweep: upper bounds):
-# quick version 17 s; full version 10.9 min (the three experiments at the paper's particle numbers;
-# measured on 2026-12-14, docs/results/tutorials.md).
+# quick version 50 s (33 s of CPU), the three runs' animations included (17 s without them, before
+# they were written); full version 10.9 min (the three experiments at the paper's particle numbers,
+# without the animations; measured on 2026-12-14, docs/results/tutorials.md).
 #
 # Savage & Hutter (1991) and Hutter et al. (1995) released granular masses down a 10 cm wide chute:
 # an incline (50° or 60°), a curved part and a horizontal run-out. Banton et al. simulated three of
@@ -51,7 +52,8 @@
 # Table 5 gives 4042 for 117, a third more than its own estimate, without saying why; we take
 # Table 5's numbers (`pydem_edu/scenarios/chute.py`).
 #
-# Quick version: particles three times the size (nine times fewer), 17 s for the three together.
+# Quick version: particles three times the size (nine times fewer), 50 s for the three together
+# with their animations.
 # `PYDEM_EDU_FULL=1`: the paper's particle numbers (1839, 2740, 4042; four to six minutes each).
 
 # %%
@@ -59,6 +61,7 @@ import csv
 import os
 
 from pydem_edu.io.files import tutorial_output_directory
+from pydem_edu.plot.notebook import animation_of, show_file
 from pydem_edu.plot.section4 import edges_comparison
 from pydem_edu.runs.chute import run_chute
 from pydem_edu.scenarios.chute import LAB_MATERIALS, ChuteScenario
@@ -71,14 +74,14 @@ OUT.mkdir(parents=True, exist_ok=True)
 results = {}
 for name in ("exp87", "exp97", "exp117"):
     scenario = ChuteScenario.from_preset(name, **({"particle_scale": 3.0} if QUICK else {}))
-    out = OUT / f"08_{name}"
+    out = OUT / f"09_{name}"
     out.mkdir(exist_ok=True)
-    metrics = run_chute(scenario, out, progress=False, vtk=False, animation=False)
+    metrics = run_chute(scenario, out, progress=False, vtk=False)  # with its animation (shown below)
     ours = metrics["ours"]
     with (out / "timeseries.csv").open() as handle:
         table = list(csv.DictReader(handle))
     series = {key: [float(row[key]) for row in table] for key in table[0]}
-    results[name] = {"metrics": metrics, "series": series, "stop_x": scenario.flat_length}
+    results[name] = {"metrics": metrics, "series": series, "stop_x": scenario.flat_length, "out": out}
     print(f"{name}: {metrics['bodies']} particles; run-out {ours['runout_m']:.2f} m, deposit {ours['deposit_length_m']:.2f} m, "
           f"front on the flat after {ours['t_flat_s']:.2f} s, at rest after {ours['t_rest_s']:.2f} s; "
           f"ejected (touching nothing while flowing) {100 * ours['flowing_airborne_fraction']:.0f} %"
@@ -110,6 +113,52 @@ ax.set_title("After the paper's Figure 10: our fronts and rears only (no experim
 ax.legend(fontsize=8, ncol=2)
 figure.savefig(OUT / "09_edges.png", dpi=110)
 print(f"figure: {OUT / '09_edges.png'} (and 09_exp*/chute.png, edges.png)")
+
+# %% [markdown]
+# ## The flows: Figures 9, 11 and 12, and animations
+#
+# Each run above wrote `chute.png`, drawn like the paper's Figures 9, 11 and 12 (the mass at
+# successive travel times, each grain coloured by its speed; ours only, the experimental outlines
+# are in the paper), and an animation of the whole run (`animation.mp4` when matplotlib finds
+# ffmpeg, else `animation.gif`). In a notebook they appear inline; as a script the cell prints
+# where they are. Things to look for: 87's mass arriving on the flat and its steep rear; the grains
+# 97 throws off its front and tail on the sandpaper; 117's discs rolling on to the end stop.
+
+# %%
+for name, result in results.items():
+    out = result["out"]
+    show_file(out / "chute.png", f"{name}: snapshots (Figure {dict(exp87=9, exp97=11, exp117=12)[name]})")
+    show_file(animation_of(out), f"{name}: animation")
+
+# %% [markdown]
+# ## Paper and ours
+#
+# * **The paper's claim** (§4.3 [21]–[23], Figures 9–12): with the measured parameters and no
+#   damping, the simulations agree with the experiments: 87 reaches the horizontal plane after about
+#   0.6 s and comes to rest after 1.44 s, its deposit asymmetric with a higher rear slope; 97 runs
+#   out shorter with a shorter, "strongly asymmetrical" deposit and a "substantial ejection of
+#   particles"; 117 runs out furthest, its deposit "more symmetrical". Air resistance on the flow
+#   front is "less than 0.1% of the gravity driven force".
+# * **Ours**: the quick runs above: 87's front on the flat after 0.46 s, at rest after 1.31 s;
+#   run-outs 1.54, 1.07 and 2.99 m (117 held by the end stop); 14 %, 41 % and 51 % of the particles
+#   ejected while flowing. At the paper's particle numbers (docs/results/section4.md): 0.45 s and
+#   1.32 s; run-outs 1.46, 1.18 and ≥ 3.0 m; deposit skewness +0.06, +0.79 and +0.50; ejected 10 %,
+#   41 % and 46 %. Exercise 1: for one vestolen grain at 3.57 m/s drag is 0.232 of its weight.
+# * **Status** (docs/section4.md, "Where it stands"): 117 runs out furthest, 97 shorter than 87 with
+#   the shorter deposit, 97 ejects more: **hold**; 87's timings: 25 % (on the flat) and 8 % (at
+#   rest) early: **not decided**, since the chute's dimensions are ours; 87's higher rear slope:
+#   barely (skewness +0.06, where 97's is +0.79); 117's deposit the most symmetric: **does not
+#   hold** (its discs roll on in a thin tongue); air negligible: **does not hold** for one grain by
+#   our estimate (Exercise 1), **not decided** for the flow front the paper means (a grain inside a
+#   dense front is shielded by its neighbours, and a model without air cannot say by how much).
+# * **Why**: the paper gives no dimensions of the chute (our incline length, curve radius and gate
+#   position are choices fitted to a point-mass estimate, docs/section4.md); perfect discs roll on a
+#   flat bed without losing energy, and the paper uses no rolling resistance; CRd is not in the
+#   paper either (ours: 0.85 for glass, 0.37 for vestolen).
+# * **Test it**: the chute's geometry. Run 87 with the gate further up the incline or a wider curve,
+#   `ChuteScenario.from_preset("exp87", particle_scale=3.0, gate_distance=0.9)` or `arc_radius=0.4`,
+#   through `run_chute` as above (about ten seconds): how far do t_flat and t_rest move, and do the
+#   orderings between the experiments survive?
 
 # %% [markdown]
 # ## Exercises

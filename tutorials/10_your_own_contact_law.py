@@ -54,6 +54,7 @@
 import os
 import sys
 import textwrap
+import time
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -173,8 +174,11 @@ for name, particles in (("linear (HystereticCR, CR = 1)", ContactModel(Hystereti
                         ("stiffening spring", ContactModel(law, Coulomb()))):
     sim = small_avalanche(n_rows=3 if QUICK else 6, n_columns=8 if QUICK else 20, particle_type="C",
                           particle_model=particles, wall_model=bed)
+    started = time.perf_counter()
     runs[name] = follow_to_rest(sim, max_time=8.0 if QUICK else 60.0)
-    print(f"{name:32s} kernel {sim.kernel:8s} centre of mass at the end x = {runs[name]['centre'][-1]:5.1f} m")
+    print(f"{name:32s} kernel {sim.kernel:8s} centre of mass at the end x = {runs[name]['centre'][-1]:5.1f} m "
+          f"after {sim.time:.1f} s; {sim.step_count} steps of {1e6 * sim.dt:.0f} us in {time.perf_counter() - started:.1f} s "
+          "of wall time")
 
 # %% [markdown]
 # `sim.kernel` shows `numpy` for the new law: the compiled kernel only knows the built-in laws'
@@ -212,6 +216,35 @@ right.set_title("The small avalanche with each")
 right.legend(fontsize=8)
 figure.savefig(OUT / "10_your_own_contact_law.png", dpi=110)
 print(f"figure: {OUT / '10_your_own_contact_law.png'}")
+
+# %% [markdown]
+# ## Paper and ours
+#
+# * **The paper's claim** (§2 [8]): eqs 8–9 were used "instead of equation (4)" by adding, at each
+#   contact and each step, external forces that correct PFC2D's normal force: "This introduction
+#   induces a greater computation time but does not require to modify the global scheme of
+#   resolution". And of such local laws: "The main difficulties ... lie in the definition and
+#   determination of relevant parameters."
+# * **Ours**: a new law goes in as a class and an entry point, with no change to the engine; the
+#   stiffening spring passes `check_contact_law` (its impacts return (V_f/V_i)² within 0.04 % of 1,
+#   printed above) and Hertz's contact time, a slope of −0.200 (Exercise 1). In the small avalanche
+#   it runs on the NumPy path: the two runs above print their steps and wall times (33.8 s against
+#   0.5 s for the compiled linear law, on the project's VM on 2026-12-15, for 53217 steps against
+#   30400: its `stiffness_factor` of 3 makes the step √3 shorter). After 8 s the centre of the mass
+#   is at 13.9 m with it, 11.9 m with the linear law.
+# * **Status**: swapping a law without touching the scheme, at a cost in time: **holds**, though
+#   our cost is the missing compiled twin and the shorter step, not a correcting force (the law
+#   computes its force itself). The 2 m between the two centres: **not decided**: one packing, and
+#   both masses still move at 8 s.
+# * **Why**: the stiffening law is softer than the linear one below U_0 and stiffer above, so its
+#   impacts are shorter at the flow's speeds (Exercise 1: 10.1 ms against 11.0 ms at 0.5 m/s, 5.8 ms
+#   at 8 m/s) and longer only in the gentlest ones, below about 0.3 m/s; a granular flow
+#   amplifies any such change, as it does a change of packing (tutorial 4, Exercise 3). The
+#   parameter that decides it, U_0, has no measured value here: the paper's difficulty in choosing
+#   the parameters of local laws, met at once.
+# * **Test it**: give both runs the same other packings, `seed=2` and `seed=3` in `small_avalanche`,
+#   and a longer `max_time` (30 s, both to rest; the stiffening run then takes a couple of minutes):
+#   does the stiffening spring still carry the mass further? Then try `reference_overlap=1e-4`.
 
 # %% [markdown]
 # ## Exercises

@@ -6,6 +6,7 @@ GIF or MP4 is displayed in the page; run as a script, the same cell prints where
 
 from __future__ import annotations
 
+import base64
 from pathlib import Path
 
 #: the names a run's animation may have, in the order looked for (mp4 when matplotlib finds ffmpeg)
@@ -30,20 +31,26 @@ def show_file(path: str | Path, what: str) -> None:
         print(f"{what}: not written ({path})")
         return
     if in_notebook():
-        from IPython.display import Image, Video, display
+        from IPython.display import HTML, Image, Video, display
 
-        display(Video(str(path), embed=True) if path.suffix == ".mp4" else Image(filename=str(path)))
+        if path.suffix == ".gif":  # as HTML, which every front end (and the documentation site) shows animated
+            data = base64.b64encode(path.read_bytes()).decode("ascii")
+            display(HTML(f'<img src="data:image/gif;base64,{data}" alt="{what}">'))
+        elif path.suffix == ".mp4":
+            display(Video(str(path), embed=True))
+        else:
+            display(Image(filename=str(path)))
     print(f"{what}: {path}")
 
 
 def animation_of(run_directory: str | Path) -> Path:
-    """The animation a run wrote into ``run_directory`` (``animation.mp4`` or ``.gif``; the mp4's name
-    if neither exists, for :func:`show_file` to say it was not written)."""
+    """The animation a run wrote into ``run_directory`` (``animation.mp4`` when matplotlib found ffmpeg,
+    else ``animation.gif``; the gif's name if neither exists, for :func:`show_file` to say so)."""
     directory = Path(run_directory)
     for name in ANIMATION_NAMES:
         if (directory / name).exists():
             return directory / name
-    return directory / ANIMATION_NAMES[0]
+    return directory / "animation.gif"
 
 
 def show_animation(run_directory: str | Path, what: str = "animation") -> None:
