@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.patches import Patch
 
 from pydem_edu.io.runs import AvalancheRun
-from pydem_edu.measure.deposit import solid_thickness_profile
+from pydem_edu.measure.deposit import front_position, rear_position, solid_thickness_profile
 from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.plot.snapshots import draw_discs, draw_walls
 from pydem_edu.walls import Wall
@@ -44,9 +44,20 @@ def avalanche_snapshots(frames: Mapping[str, list], radii: np.ndarray, walls: Se
     corners = window.corners()
     ax.fill(corners[:, 0], corners[:, 1], fill=False, edgecolor="k", lw=1.0, ls="--")
     handles.append(Patch(fill=False, edgecolor="k", ls="--", label=f"{window.width:g} m window"))
+    # frame the mass, not the stray grains: each snapshot's extent by the deposit's gap rules (a
+    # grain bounced a kilometre ahead would shrink the rest below a pixel), and the window
+    diameter = 2.0 * float(np.mean(radii))
+    spans = [(rear_position(c[:, 0], diameter), front_position(c[:, 0], diameter))
+             for c in (np.asarray(frames["centres"][k]) for k in picks)]
+    x_low = min(min(low for low, _ in spans), float(corners[:, 0].min())) - 20.0
+    x_high = max(max(high for _, high in spans), float(corners[:, 0].max())) + 40.0
     every = np.vstack([frames["centres"][k] for k in picks])
-    ax.set_xlim(float(every[:, 0].min()) - 20.0, float(every[:, 0].max()) + 40.0)
-    ax.set_ylim(float(every[:, 1].min()) - 15.0, float(every[:, 1].max()) + 20.0)
+    shown = every[(every[:, 0] >= x_low) & (every[:, 0] <= x_high)]
+    ax.set_xlim(x_low, x_high)
+    ax.set_ylim(float(shown[:, 1].min()) - 15.0, max(float(shown[:, 1].max()), float(corners[:, 1].max())) + 20.0)
+    outside = len(every) - len(shown)
+    if outside:
+        handles.append(Patch(fill=False, edgecolor="none", label=f"{outside} grain positions beyond the frame"))
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
