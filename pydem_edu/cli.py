@@ -115,7 +115,7 @@ def _table2(args: argparse.Namespace) -> int:
     models = None if args.models is None else [m if m.startswith("model") else f"model{m}" for m in args.models.split(",")]
     results = run_table2(Path(args.out), models=models, quick=args.quick, workers=args.workers,
                          overwrite=args.overwrite, runs_dir=Path(args.runs_dir) if args.runs_dir else None,
-                         cache_dir=args.cache, reuse=args.reuse)
+                         cache_dir=args.cache, reuse=args.reuse, animation=args.animation)
     failed = [r for r in results if r["error"]]
     if failed:  # the table is written, with the errors; the command failed
         runs_dir = Path(args.runs_dir) if args.runs_dir else Path(args.out) / "runs"
@@ -231,6 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     table2.add_argument("--out", required=True, help="directory for table2.md, table2.csv, figure7.png")
     table2.add_argument("--models", default=None, help="comma-separated, e.g. 1,2,3 or model8b (default: all 16)")
     table2.add_argument("--quick", action="store_true", help="the reduced version of every model")
+    table2.add_argument("--animation", action="store_true", help="each model's run also writes its animation")
     table2.add_argument("--workers", type=int, default=None, help="parallel processes (default: the number of cores)")
     table2.add_argument("--runs-dir", default=None, help="where each model's run goes (default: OUT/runs)")
     table2.add_argument("--cache", default=None, help="REDF packing cache (default: RUNS_DIR/packings)")

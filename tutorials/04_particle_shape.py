@@ -106,7 +106,7 @@ else:
     # The paper-scale runs go to PYDEM_EDU_RUNS (default tutorial_output/paper_runs); tutorials 4, 5
     # and 6 share it, so a model that one of them finished is not run again.
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
-    run_table2(OUT / "04_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "04_table2", models=["model1", "model2", "model3"], runs_dir=RUNS, reuse=True, animation=True)
     runs = {f"type {kind} (model {k})": load_avalanche_run(RUNS / f"model{k}") for k, kind in ((1, "A"), (2, "B"), (3, "C"))}
     for name, run in runs.items():
         ours, paper = run.metrics["ours"], run.metrics["paper"]
@@ -195,10 +195,10 @@ else:
 # Each paper-scale run writes `avalanche.png`, drawn like the paper's Figure 4: three snapshots of
 # the whole mass, the velocity vectors of the grains in the 20 m window on the slope at t_s ≈ 15 s,
 # and the window's velocity profile. The full version shows it here for models 1–3, and the run's
-# animation beside it when the run wrote one: `pydem-edu run model1 --out DIR` does (an MP4 with
-# ffmpeg, else a GIF), `pydem-edu table2` and this tutorial's `run_table2` do not (they skip the
-# animations to save time), so point `PYDEM_EDU_RUNS` at runs made with `pydem-edu run` to see
-# them. In a notebook the files appear inline; as a script the cell prints where they are. The
+# animation beside it: `pydem-edu run model1 --out DIR` writes one (an MP4 with ffmpeg, else a
+# GIF), as does this tutorial's `run_table2(..., animation=True)` (`pydem-edu table2 --animation`);
+# runs reused from an earlier `pydem-edu table2` without it have none, and the cell says so. In a
+# notebook the files appear inline; as a script the cell prints where they are. The
 # quick version's small avalanches write no files: its figure above is all they draw.
 
 # %%

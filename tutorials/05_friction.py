@@ -126,7 +126,7 @@ else:
     # shared with tutorials 4 and 6: a model one of them finished is reused (see tutorial 4)
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
     names = [f"model{k}" for k in range(3, 13)] + ["model8b"]
-    run_table2(OUT / "05_table2", models=names, runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "05_table2", models=names, runs_dir=RUNS, reuse=True, animation=True)
     runs = {name: load_avalanche_run(RUNS / name) for name in names}
     rows = []
     for name, run in runs.items():
@@ -222,8 +222,8 @@ else:
 # Each paper-scale run writes `avalanche.png`, drawn like the paper's Figures 4 and 6: three
 # snapshots of the mass, the velocity vectors in the 20 m window at t_s ≈ 15 s, and the window's
 # velocity profile. The full version shows it for the models of Figures 4c and 6a–d (3, 6, 9, 11
-# and 12), with each run's animation when the run wrote one (runs made with `pydem-edu run`; the
-# Table 2 runner skips animations: tutorial 4 explains). In a notebook the files appear inline; as
+# and 12), with each run's animation (this tutorial's runs write one; runs reused from an earlier
+# `pydem-edu table2` without `--animation` have none: tutorial 4 explains). In a notebook the files appear inline; as
 # a script the cell prints where they are. The quick version's small avalanches write no files.
 
 # %%

@@ -91,7 +91,7 @@ else:
 
     # shared with tutorials 4 and 5: a model one of them finished is reused (see tutorial 4)
     RUNS = Path(os.environ.get("PYDEM_EDU_RUNS", OUT / "paper_runs"))
-    run_table2(OUT / "06_table2", models=list(MODELS.values()), runs_dir=RUNS, reuse=True)
+    run_table2(OUT / "06_table2", models=list(MODELS.values()), runs_dir=RUNS, reuse=True, animation=True)
     runs = {label: load_avalanche_run(RUNS / model) for label, model in MODELS.items()}
     for name, run in runs.items():
         ours, paper, ledger = run.metrics["ours"], run.metrics["paper"], run.series
@@ -169,9 +169,9 @@ else:
 #
 # Each paper-scale run writes `avalanche.png`, drawn like the paper's Figure 8: three snapshots of
 # the mass, the velocity vectors in the 20 m window at t_s ≈ 15 s, and the window's velocity
-# profile. The full version shows it for models 3, 13, 14 and 15, with each run's animation when the
-# run wrote one (runs made with `pydem-edu run`; the Table 2 runner skips animations: tutorial 4
-# explains). In a notebook the files appear inline; as a script the cell prints where they are. The
+# profile. The full version shows it for models 3, 13, 14 and 15, with each run's animation (this
+# tutorial's runs write one; runs reused from an earlier `pydem-edu table2` without `--animation`
+# have none: tutorial 4 explains). In a notebook the files appear inline; as a script the cell prints where they are. The
 # quick version's small avalanches write no files.
 
 # %%

@@ -8,8 +8,8 @@
 * ``table2.md`` -- the same as a table a person reads, with how it was made;
 * ``figure7.png`` -- flow and deposit parameters against phi_m = delta (models 3-9), when present.
 
-Each model's own outputs go to ``runs_dir/modelN`` (``pydem-edu run`` outputs, without VTK and
-animation).  The REDF packings are made once per particle type and shared (the paper: the means
+Each model's own outputs go to ``runs_dir/modelN`` (``pydem-edu run`` outputs, without VTK, and
+without the animation unless asked for).  The REDF packings are made once per particle type and shared (the paper: the means
 of filling the box has little influence).
 """
 
@@ -31,13 +31,13 @@ from pydem_edu.scenarios.banton2009 import TABLE2, preset
 from pydem_edu.validation import require_count
 
 
-def _one(name: str, quick: bool, runs_dir: str, cache_dir: str) -> dict:
+def _one(name: str, quick: bool, runs_dir: str, cache_dir: str, animation: bool = False) -> dict:
     scenario = AvalancheScenario.from_preset(name, quick=quick)
     out = Path(runs_dir) / name
     out.mkdir(parents=True, exist_ok=True)
     started = wallclock.perf_counter()
     try:
-        metrics = run_avalanche(scenario, out, cache_dir=cache_dir, progress=False, vtk=False, animation=False)
+        metrics = run_avalanche(scenario, out, cache_dir=cache_dir, progress=False, vtk=False, animation=animation)
         return {"name": name, "metrics": metrics, "wall_s": wallclock.perf_counter() - started, "error": None}
     except Exception as error:  # recorded in the table, the other models go on
         return {"name": name, "metrics": None, "wall_s": wallclock.perf_counter() - started,
@@ -57,8 +57,10 @@ def _finished(name: str, quick: bool, runs_dir: Path) -> dict | None:
 
 def run_table2(out: Path, models: list[str] | None = None, quick: bool = False, workers: int | None = None,
                overwrite: bool = False, runs_dir: Path | None = None, cache_dir: str | Path | None = None,
-               reuse: bool = False) -> list[dict]:
+               reuse: bool = False, animation: bool = False) -> list[dict]:
     """Run ``models`` (default all 16) and write table2.csv, table2.md and figure7.png into ``out``.
+
+    ``animation``: each model's run also writes its animation (off by default: it costs time).
 
     ``reuse``: take the models already finished in ``runs_dir`` with the same scenario as they
     are (their metrics.json), and run only the others.
@@ -86,7 +88,7 @@ def run_table2(out: Path, models: list[str] | None = None, quick: bool = False, 
         pack(AvalancheScenario.from_preset(first, quick=quick), cache_dir=cache_dir)
     results = list(reused)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_one, n, quick, str(runs_dir), str(cache_dir)) for n in to_run]
+        futures = [pool.submit(_one, n, quick, str(runs_dir), str(cache_dir), animation) for n in to_run]
         for future in as_completed(futures):
             result = future.result()
             results.append(result)
