@@ -590,6 +590,17 @@ class Simulation:
         self._wall_contacts.set_candidates(candidates.wall_disc, candidates.wall, self.discs, inverse_mass,
                                            self._wall_arrays)
 
+    def largest_overlap_fraction(self, walls: bool = True) -> float:
+        """The largest overlap now, as a fraction of the smaller radius of the pair (0 with no contact):
+        between particles, and with the walls unless ``walls`` is False."""
+        x, y = self._disc_coordinates()
+        worst = 0.0
+        for stage in (self._pairs, self._wall_contacts) if walls else (self._pairs,):
+            g = stage.geometry(x, y, self._wall_arrays)
+            if len(g.rows):
+                worst = max(worst, float(np.max(g.overlap / stage.smaller_radius[g.rows])))
+        return worst
+
     def _check_initial_overlaps(self, tolerance: float) -> None:
         x, y = self._disc_coordinates()
         for stage in (self._pairs, self._wall_contacts):

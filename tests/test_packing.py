@@ -102,3 +102,31 @@ def test_scale_bodies_and_set_friction() -> None:
         sim.set_friction(particle_deg=95.0)
     with pytest.raises(ValueError, match="factor"):
         sim.scale_bodies(-1.0)
+
+
+def test_a_packing_that_cannot_fit_its_particles_says_so() -> None:
+    """Particles that do not fit are a PreflightError naming the count and what to change, not a
+    RuntimeError nor a packing a simulation would refuse: discs at 2 % porosity (a disc packing
+    holds at least 9.3 %) never reach full size; and a packing whose overlaps stay above
+    max_overlap (here 1e-6 of a radius, below what any packing under pressure keeps) is refused."""
+    from pydem_edu.errors import PreflightError
+
+    square = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]])
+    with pytest.raises(PreflightError, match=r"did not reach full size .* do not fit"):
+        redf_pack(square, ParticleShape.disc(0.3), ROCK, porosity=0.02, dispersity=0.0, seed=1, max_stages=300)
+    with pytest.raises(PreflightError, match=r"REDF could not fit \d+ particles") as error:
+        redf_pack(square, ParticleShape.disc(0.3), ROCK, porosity=0.18, seed=1, final_relax_stages=3,
+                  max_overlap=1e-6)
+    assert "largest overlap between two particles" in str(error.value)
+
+
+def test_a_jam_the_walls_do_not_feel_is_relaxed_before_the_packing_ends() -> None:
+    """Two vestolen clumps locked together in the hopper (seed 2, outlet height 1.0): the pressure
+    on the walls was below its limit while they overlapped by 0.070 of a radius, and the packing
+    ended there, for the heap's simulation to refuse.  It now relaxes until no pair overlaps more
+    than max_overlap (measured after: 0.036)."""
+    from pydem_edu.scenarios.kinds import load_scenario
+    from pydem_edu.scenarios.repose import build_pile
+
+    sim, _ = build_pile(load_scenario("heap-vestolen", outlet_height_factor=1.0, seed=2))
+    assert sim.largest_overlap_fraction(walls=False) <= 0.05

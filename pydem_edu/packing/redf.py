@@ -54,7 +54,7 @@ from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.mass_properties import union_of_discs
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping
-from pydem_edu.errors import InputError
+from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
@@ -193,6 +193,7 @@ def redf_pack(
     final_relax_stages: int = 30,
     max_wait_stages: int = 20,
     progress: Callable[[str], None] | None = None,
+    max_overlap: float = 0.05,
 ) -> Packing:
     """Fill ``polygon`` (vertices (k, 2) [m], counter-clockwise or not) with ``shape`` particles by REDF.
 
@@ -210,8 +211,11 @@ def redf_pack(
     relax_steps : steps of relaxation after each stage, default 100.
     relax_damping : Cundall's chi during packing, in [0, 1), default 0.7.
     max_stages, final_relax_stages, max_wait_stages : limits on the number of stages
-        (RuntimeError past the first).
+        (PreflightError past the first: the particles do not fit).
     progress : called with a one-line status after each stage (e.g. ``print``).
+    max_overlap : the largest overlap between two particles the finished packing may keep, as a
+        fraction of the smaller radius, default 0.05 (a Simulation's ``initial_overlap_tolerance``);
+        past it the particles do not fit and PreflightError says so.
     """
     polygon = np.asarray(polygon, dtype=float)
     if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3:
@@ -280,15 +284,28 @@ def redf_pack(
                      f"p = {pressure:.4g} Pa (limit {max_pressure:.3g})")
         if factor >= 1.0:
             final_stages += 1
-            # at full size: done when the pressure is low, or after ``final_relax_stages`` more
-            # relaxations (the asked porosity is then denser than the shape packs at that pressure)
-            if pressure <= max_pressure or final_stages >= final_relax_stages:
+            # at full size: done when the pressure is low and no two particles overlap more than
+            # max_overlap (a jam the walls do not feel: two clumps locked together), or after
+            # ``final_relax_stages`` more relaxations (the asked porosity is then denser than the
+            # shape packs at that pressure)
+            settled = pressure <= max_pressure and sim.largest_overlap_fraction(walls=False) <= max_overlap
+            if settled or final_stages >= final_relax_stages:
                 break
     else:
-        raise RuntimeError(f"REDF did not reach full size in max_stages = {max_stages} stages "
-                           f"(size x{factor:.4f}, pressure {pressure:.4g} Pa, limit {max_pressure:.4g} Pa)")
+        raise PreflightError(f"REDF did not reach full size in max_stages = {max_stages} stages (size x{factor:.4f}, "
+                             f"pressure {pressure:.4g} Pa, limit {max_pressure:.4g} Pa): {count} particles of this "
+                             f"shape do not fit into the polygon at porosity {porosity:g}; pack fewer (count, or a "
+                             "higher porosity) or a larger region")
 
     pressure, wall_pressures = _boundary_pressures(sim, edge_lengths)
+    overlap = sim.largest_overlap_fraction(walls=False)
+    if overlap > max_overlap:  # the particles do not fit: a simulation of them would refuse to start
+        raise PreflightError(
+            f"REDF could not fit {count} particles of this shape into the polygon (area {area:.4g} m^2) at full "
+            f"size: after {len(stages)} stages the largest overlap between two particles is {overlap:.3g} of the "
+            f"smaller radius (allowed: max_overlap = {max_overlap:g}, a simulation's initial_overlap_tolerance) "
+            f"and the boundary pressure {pressure:.4g} Pa (limit {max_pressure:.3g} Pa); pack fewer particles "
+            "(count, or a higher porosity) or a larger region")
     final_positions, final_angles = _particle_poses(sim, shape, count)
     union_area = union_of_discs(np.asarray(shape.discs)[:, :2], np.asarray(shape.discs)[:, 2]).area
     solid = float(np.sum(scales**2))
