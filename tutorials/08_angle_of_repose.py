@@ -162,6 +162,11 @@ print(f"figure: {OUT / '08_repose_against_friction.png'}")
 #   while the heap forms (Exercise 1: more than 20° for the glass heap) and the roughness of the base
 #   (Exercise 2) move the angle more than φm does; the glass beads' CRd = 0.85 is our choice; a
 #   rolling resistance, which the paper does not mention, would raise the plateau.
+# * **Could the damping be the calibrated quantity instead of φm?** Measured over 277 heaps
+#   (docs/section4.md, "Can one heap procedure calibrate both materials?"): no. In every procedure
+#   tried (pour damping, pile size, base discs, outlet height and width, a φm offset) vestolen stands
+#   8.5° to 18.5° above glass, against the paper's 5.5°; fitting χ on glass predicts vestolen at least
+#   4° too steep (37.5° for 33.5° at best), fitting it on vestolen predicts glass at least 3.6° too flat.
 # * **Test it**: the damping, on the vestolen heap. Set `POUR_CHI = 0.7` (PFC2D's default for
 #   quasi-static problems) and the material of Exercise 1 to `"vestolen"`: does a damped pour bring
 #   the heap near 33.5°, and does φm then set the angle again (add a `phi_m=` to the scenario)? From
