@@ -111,7 +111,8 @@ class ChuteScenario:
     Table 5; divided by ``particle_scale``^2), ``phi_m``, ``delta``, ``CRd``, ``CRs`` (eq 9),
     ``slip_limit_force`` (which normal force bounds the Coulomb slip of eq 6: "applied", this
     scenario's default, or "elastic", PFC2D's K_n U_n as in the section 3 scenarios; re-run with
-    it the chutes moved away from the paper, docs/section4.md; :class:`~contact_laws.model.ContactModel`), ``kn``, ``ks`` (particles),
+    it the chutes moved away from the paper, docs/section4.md;
+    :class:`~contact_laws.model.ContactModel`), ``kn``, ``ks`` (particles),
     ``kn_bed``, ``ks_bed`` (lining), ``porosity`` (sum of disc areas)
     and ``dispersity`` of the REDF packing, ``seed``.
     Chute: ``slope_deg`` incline, ``arc_radius`` of the curved part, ``gate_distance`` along the
