@@ -32,7 +32,8 @@
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
 # with a background sweep: upper bounds):
-# quick version about 10 s, the exercises included; full version 12.7 min (models 1–3 from
+# quick version 23 s with its three animations, the exercises included (measured with nothing else
+# running); full version 12.7 min (models 1–3 from
 # scratch, two at a time; measured on 2026-12-14, docs/results/tutorials.md).
 #
 # Models 1, 2 and 3 of Table 2 differ only in the particles' shape: A discs, B clumps (two discs
@@ -68,6 +69,7 @@ from pydem_edu import Material, Segment, Simulation
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.plot import draw_discs, draw_walls
+from pydem_edu.plot.animation import write_animation
 from pydem_edu.plot.notebook import animation_of, show_file
 from pydem_edu.scenarios import follow_to_rest, small_avalanche
 
@@ -86,7 +88,7 @@ OUT.mkdir(parents=True, exist_ok=True)
 # %%
 def run_to_rest(sim):
     """(the time series of ``follow_to_rest``, the simulation at the end)"""
-    return follow_to_rest(sim, max_time=30.0), sim
+    return follow_to_rest(sim, max_time=30.0, frame_interval=0.4), sim  # frames every 0.4 s, for the animations
 
 
 if QUICK:
@@ -198,12 +200,16 @@ else:
 # animation beside it: `pydem-edu run model1 --out DIR` writes one (an MP4 with ffmpeg, else a
 # GIF), as does this tutorial's `run_table2(..., animation=True)` (`pydem-edu table2 --animation`);
 # runs reused from an earlier `pydem-edu table2` without it have none, and the cell says so. In a
-# notebook the files appear inline; as a script the cell prints where they are. The
-# quick version's small avalanches write no files: its figure above is all they draw.
+# notebook the files appear inline; as a script the cell prints where they are. The quick version
+# animates its three small avalanches from the frames `follow_to_rest` kept (a few seconds each).
 
 # %%
 if QUICK:
-    print("quick version: the small avalanches write no files (PYDEM_EDU_FULL=1 shows each model's avalanche.png)")
+    for name, (series, sim) in runs.items():
+        path = write_animation(OUT / f"04_flow_{name.replace(' ', '_')}", series["frame_time"],
+                               list(series["frame_centres"]), sim.discs.radius, list(series["frame_speeds"]),
+                               sim.walls, title=f"{name}: the small avalanche")
+        show_file(path, f"{name}: animation (discs coloured by speed)")
 else:
     for name, run in runs.items():
         show_file(run.directory / "avalanche.png", f"{name}: snapshots and the window's velocity vectors (Figure 4)")

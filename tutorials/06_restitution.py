@@ -33,7 +33,8 @@
 #
 # **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
 # with a background sweep: upper bounds):
-# quick version 4 s, the exercises included; full version 9.2 min (models 13–15, two at a time,
+# quick version 16 s with its four animations, the exercises included (measured with nothing else
+# running); full version 9.2 min (models 13–15, two at a time,
 # with model 3 reused from tutorial 4; measured on 2026-12-14, docs/results/tutorials.md).
 #
 # Models 13, 14 and 15 lower the coefficients of rebound from 1 to 0.2: between particles (CRd,
@@ -62,6 +63,7 @@ from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.measure.impacts import normal_impact
 from pydem_edu.plot import draw_discs, draw_walls
+from pydem_edu.plot.animation import write_animation
 from pydem_edu.plot.notebook import animation_of, show_file
 from pydem_edu.scenarios import at_rest, follow_to_rest, small_avalanche
 
@@ -78,7 +80,7 @@ if QUICK:
     runs = {}
     for name, (crd, crs) in CASES.items():
         sim = small_avalanche(n_rows=3, n_columns=10, particle_type="C", CRd=crd, CRs=crs)
-        series = follow_to_rest(sim, max_time=30.0)
+        series = follow_to_rest(sim, max_time=30.0, frame_interval=0.4)  # frames every 0.4 s, for the animations
         ledger = sim.energy
         runs[name] = (series, sim)
         stop = "at rest after" if at_rest(sim, speed=0.1) else "still moving at the limit of"
@@ -171,12 +173,15 @@ else:
 # the mass, the velocity vectors in the 20 m window at t_s ≈ 15 s, and the window's velocity
 # profile. The full version shows it for models 3, 13, 14 and 15, with each run's animation (this
 # tutorial's runs write one; runs reused from an earlier `pydem-edu table2` without `--animation`
-# have none: tutorial 4 explains). In a notebook the files appear inline; as a script the cell prints where they are. The
-# quick version's small avalanches write no files.
+# have none: tutorial 4 explains). In a notebook the files appear inline; as a script the cell
+# prints where they are. The quick version animates its four small avalanches.
 
 # %%
 if QUICK:
-    print("quick version: the small avalanches write no files (PYDEM_EDU_FULL=1 shows each model's avalanche.png)")
+    for number, (name, (series, sim)) in enumerate(runs.items()):
+        path = write_animation(OUT / f"06_flow_{number}", series["frame_time"], list(series["frame_centres"]),
+                               sim.discs.radius, list(series["frame_speeds"]), sim.walls, title=name)
+        show_file(path, f"{name}: animation (discs coloured by speed)")
 else:
     for name, run in runs.items():
         show_file(run.directory / "avalanche.png", f"{name}: snapshots and the window's velocity vectors")

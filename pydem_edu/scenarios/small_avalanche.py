@@ -103,18 +103,32 @@ def at_rest(sim: Simulation, speed: float = 0.05) -> bool:
 
 
 def follow_to_rest(sim: Simulation, max_time: float = 30.0, interval: float = 0.1, gap_diameters: float = 10.0,
-                   speed: float = 0.1) -> dict[str, np.ndarray]:
+                   speed: float = 0.1, frame_interval: float | None = None) -> dict[str, np.ndarray]:
     """Run ``sim`` until :func:`at_rest` (after 2 s) or ``max_time`` [s], recording every ``interval`` s.
 
     Returns arrays ``time`` [s], ``front`` (the last body before a gap wider than ``gap_diameters``
     mean disc diameters, the paper's gap rule scaled to a small avalanche) and ``centre`` (the
-    mass-weighted mean x) [m], and ``friction`` (the ledger's frictional work so far) [J].
+    mass-weighted mean x) [m], and ``friction`` (the ledger's frictional work so far) [J].  With
+    ``frame_interval`` [s], also frames for an animation (at the sample nearest each frame time):
+    ``frame_time`` (k,) [s], ``frame_centres`` (k, n_discs, 2) [m] and ``frame_speeds``
+    (k, n_discs) [m/s, each disc's body's speed].
     """
     from pydem_edu.measure.deposit import gap_rule_extent
 
     diameter = 2.0 * float(np.mean(sim.discs.radius))
-    series: dict[str, list[float]] = {"time": [], "front": [], "centre": [], "friction": []}
+    series: dict[str, list] = {"time": [], "front": [], "centre": [], "friction": []}
+    frames: dict[str, list] = {"frame_time": [], "frame_centres": [], "frame_speeds": []}
     every = max(1, round(interval / sim.dt))
+    next_frame = sim.time
+
+    def take_frame() -> None:
+        frames["frame_time"].append(sim.time)
+        frames["frame_centres"].append(sim.disc_positions.astype(np.float32))
+        frames["frame_speeds"].append(np.hypot(*sim.bodies.velocity[sim.discs.body].T).astype(np.float32))
+
+    if frame_interval is not None:
+        take_frame()
+        next_frame += frame_interval
     while sim.time < max_time:
         sim.run(steps=every)
         x = sim.bodies.position[:, 0]
@@ -122,6 +136,11 @@ def follow_to_rest(sim: Simulation, max_time: float = 30.0, interval: float = 0.
         series["front"].append(gap_rule_extent(x, gap_diameters * diameter)[1])
         series["centre"].append(float(np.average(x, weights=sim.bodies.mass)))
         series["friction"].append(sim.energy.dissipated_friction)
+        if frame_interval is not None and sim.time >= next_frame - 0.5 * every * sim.dt:
+            take_frame()
+            next_frame += frame_interval
         if sim.time > 2.0 and at_rest(sim, speed=speed):
             break
+    if frame_interval is not None:
+        series.update(frames)
     return {k: np.array(v) for k, v in series.items()}
