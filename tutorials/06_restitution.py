@@ -130,7 +130,7 @@ else:
 # 0.07 GJ per metre of thickness, against 8.7 GJ/m by friction, and the low coefficients removed
 # little more than the spray of grains bouncing ahead of the mass (L fell from 804 m to
 # 676–704 m). What changed since is which normal force limits sliding in eq 6 (docs/paper-notes.md,
-# the rebound law). PFC2D imposed eqs 8–9 by adding external forces to its contacts, which still
+# rebound law). PFC2D imposed eqs 8–9 by adding external forces to its contacts, which still
 # held their elastic force K_n U_n; if its Coulomb test used that force, a contact with CR = 0.2
 # that has begun to unload resists sliding with the elastic force, up to 1/CR = 5 times the force
 # the grains feel: for a grain that has bounced on the bed, a friction coefficient of up to
