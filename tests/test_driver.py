@@ -111,7 +111,7 @@ def test_a_chute_interrupted_and_resumed_is_the_uninterrupted_run(tmp_path, monk
     with pytest.raises(KeyboardInterrupt):
         runner.run_chute(scenario, split, **QUIET)
     monkeypatch.undo()
-    saved = load_checkpoint(split / "checkpoint.pkl", runner.CHECKPOINT_EXTRA)
+    saved = load_checkpoint(split / "checkpoint.pkl", extra_keys=runner.CHECKPOINT_EXTRA)
     assert len(saved["run"].series["time_s"]) == 8 and not (split / "metrics.json").exists()
     runner.run_chute(scenario, split, resume=True, **QUIET)
     assert not (split / "checkpoint.pkl").exists()

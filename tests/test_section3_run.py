@@ -139,7 +139,7 @@ def _interrupt_and_resume(scenario: AvalancheScenario, folder: Path, monkeypatch
     monkeypatch.undo()  # the resumed run goes on without the planted Ctrl-C
     checkpoint = folder / "checkpoint.pkl"
     assert checkpoint.exists() and not (folder / "metrics.json").exists()
-    checkpoint_time = load_checkpoint(checkpoint, runner.CHECKPOINT_EXTRA)["run"].time
+    checkpoint_time = load_checkpoint(checkpoint, extra_keys=runner.CHECKPOINT_EXTRA)["run"].time
     runner.run_avalanche(scenario, folder, resume=True, **QUIET_RUN)
     assert not checkpoint.exists()
     return checkpoint_time

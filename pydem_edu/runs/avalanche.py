@@ -56,7 +56,6 @@ from pydem_edu.runs.driver import (
     Once,
     SampledRun,
     TimeSeries,
-    check_same_scenario,
     drive,
     load_checkpoint,
 )
@@ -138,11 +137,6 @@ def rest_rule(scenario: AvalancheParameters, mean_diameter: float) -> DepositAtR
                          earliest=max(scenario.rest_window, 1.0) + 1.0)  # not in the first seconds after release
 
 
-def at_rest(series: dict[str, list[float]], scenario: AvalancheParameters, mean_diameter: float) -> bool:
-    """The stopping criterion, on the samples recorded so far."""
-    return rest_rule(scenario, mean_diameter)(series)
-
-
 #: what an avalanche checkpoint holds besides the run, its observers and stop rules
 CHECKPOINT_EXTRA = ("prepared", "wall_prepare", "initial_centre")
 
@@ -165,9 +159,8 @@ def run_avalanche(
     checkpoint_path = out / "checkpoint.pkl"
     started = wallclock.perf_counter()
     if resume:
-        saved = load_checkpoint(checkpoint_path, CHECKPOINT_EXTRA)
+        saved = load_checkpoint(checkpoint_path, scenario, CHECKPOINT_EXTRA)
         prepared, wall_prepare, initial_centre = (saved[key] for key in CHECKPOINT_EXTRA)
-        check_same_scenario(checkpoint_path, prepared.scenario, scenario)
         run, observers, stop_rules = saved["run"], saved["observers"], saved["stop_rules"]
         log_line(f"resuming {scenario.name} at t = {run.time:.2f} s after release")
     else:
@@ -198,7 +191,7 @@ def run_avalanche(
                      Once(scenario.flow_time, FlowSnapshot(window, mean_diameter)), Frames(scenario.frame_interval)]
         stop_rules = [AtRest(rest_rule(scenario, mean_diameter))]
 
-    checkpoint = Checkpoint(checkpoint_path, {"prepared": prepared, "wall_prepare": wall_prepare,
+    checkpoint = Checkpoint(checkpoint_path, scenario, {"prepared": prepared, "wall_prepare": wall_prepare,
                                               "initial_centre": initial_centre},
                             resume_command=f"pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
     try:
@@ -214,8 +207,7 @@ def run_avalanche(
     metrics = _metrics(prepared, run, snapshot, series_observer.row.mean_diameter, initial_centre, wall_prepare)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
     _write_outputs(prepared, run, snapshot, metrics, out, vtk=vtk, animation=animation, figures=figures)
-    if checkpoint_path.exists():
-        checkpoint_path.unlink()
+    checkpoint_path.unlink(missing_ok=True)
     (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
 

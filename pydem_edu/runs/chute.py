@@ -45,7 +45,6 @@ from pydem_edu.runs.driver import (
     Frames,
     SampledRun,
     TimeSeries,
-    check_same_scenario,
     drive,
     load_checkpoint,
 )
@@ -92,9 +91,6 @@ def chute_rest_rule(scenario: ChuteScenario, mean_diameter: float) -> DepositAtR
                          earliest=2.0 * scenario.rest_window, speed_column="median_speed_mps")
 
 
-def chute_at_rest(series: dict[str, list[float]], scenario: ChuteScenario, mean_diameter: float) -> bool:
-    """The stopping criterion, on the samples so far."""
-    return chute_rest_rule(scenario, mean_diameter)(series)
 
 
 def first_time_at_or_after(times: np.ndarray, condition: np.ndarray) -> float | None:
@@ -122,7 +118,7 @@ def deposit_shape(x: np.ndarray, mass: np.ndarray, bin_width: float) -> dict[str
 
 
 #: what a chute checkpoint holds besides the run, its observers and stop rules
-CHECKPOINT_EXTRA = ("scenario", "packing", "initial", "settle_time", "wall_prepare")
+CHECKPOINT_EXTRA = ("packing", "initial", "settle_time", "wall_prepare")
 
 
 def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path | None = None,
@@ -138,9 +134,8 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
     checkpoint_path = out / "checkpoint.pkl"
     started = wallclock.perf_counter()
     if resume:
-        saved = load_checkpoint(checkpoint_path, CHECKPOINT_EXTRA)
-        check_same_scenario(checkpoint_path, saved["scenario"], scenario)
-        packing, initial, settle_time, wall_prepare = (saved[k] for k in CHECKPOINT_EXTRA[1:])
+        saved = load_checkpoint(checkpoint_path, scenario, CHECKPOINT_EXTRA)
+        packing, initial, settle_time, wall_prepare = (saved[k] for k in CHECKPOINT_EXTRA)
         run, observers, stop_rules = saved["run"], saved["observers"], saved["stop_rules"]
         log_line(f"resuming {scenario.name} at t = {run.time:.3f} s after release")
     else:
@@ -170,7 +165,7 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
         observers = [TimeSeries(ChuteRow(scenario.mean_diameter)), Frames(scenario.frame_interval)]
         stop_rules = [AtRest(chute_rest_rule(scenario, scenario.mean_diameter))]
 
-    checkpoint = Checkpoint(checkpoint_path, {"scenario": scenario, "packing": packing, "initial": initial,
+    checkpoint = Checkpoint(checkpoint_path, scenario, {"packing": packing, "initial": initial,
                                               "settle_time": settle_time, "wall_prepare": wall_prepare},
                             resume_command=f"pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
     sim = run.sim
@@ -184,8 +179,7 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
     metrics = _metrics(sim, scenario, run, packing, initial, settle_time, wall_prepare, run.wall_run)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
     _write_outputs(sim, scenario, run, metrics, out, vtk=vtk, animation=animation, figures=figures)
-    if checkpoint_path.exists():
-        checkpoint_path.unlink()
+    checkpoint_path.unlink(missing_ok=True)
     (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
 

@@ -19,7 +19,7 @@ module-level classes, so a checkpoint can pickle them with the simulation.
 Ctrl-C (SIGINT) is deferred (:class:`DeferredCtrlC`): the run stops where the simulation is whole,
 at ``Simulation.run``'s next check (every 100 steps) or after the sample being taken, and the
 :class:`Checkpoint` is written (the run, its observers and rules, and whatever the kind adds).
-:func:`resume` reads it back; because samples are scheduled by step number, the resumed run takes
+:func:`load_checkpoint` reads it back; because samples are scheduled by step number, the resumed run takes
 the same samples at the same steps as an uninterrupted one, and writes the same files bit for bit.
 """
 
@@ -43,7 +43,7 @@ from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.simulation import Simulation
 
 #: what a checkpoint file holds, besides the kind's own entries
-CHECKPOINT_KEYS = ("run", "observers", "stop_rules")
+CHECKPOINT_KEYS = ("run", "observers", "stop_rules", "scenario")
 
 
 @dataclass
@@ -196,18 +196,20 @@ class DeferredCtrlC:
 
 @dataclass
 class Checkpoint:
-    """Where Ctrl-C saves a run, what else to save with it (``extra``: the kind's prepared state, any
-    picklable values), and the command that resumes it (for the message)."""
+    """Where Ctrl-C saves a run, the ``scenario`` it runs (a resumed run must ask for the same), what
+    else to save with it (``extra``: the kind's prepared state, any picklable values), and the
+    command that resumes it (for the message)."""
 
     path: Path
+    scenario: object
     extra: dict = field(default_factory=dict)
     resume_command: str = ""
 
     def save(self, run: SampledRun, observers: Sequence[Observer], stop_rules: Sequence[StopRule]) -> None:
         temporary = Path(f"{self.path}.tmp")
         with open(temporary, "wb") as handle:
-            pickle.dump({"run": run, "observers": list(observers), "stop_rules": list(stop_rules), **self.extra},
-                        handle)
+            pickle.dump({"run": run, "observers": list(observers), "stop_rules": list(stop_rules),
+                         "scenario": self.scenario, **self.extra}, handle)
         os.replace(temporary, self.path)
 
 
@@ -271,9 +273,10 @@ def _take_sample(run: SampledRun, observers: Sequence[Observer], stop_rules: Seq
         run.stop_reason = f"max_duration = {run.max_duration:g} s reached before rest"
 
 
-def load_checkpoint(path: Path, extra_keys: Sequence[str] = ()) -> dict:
-    """The contents of a checkpoint written by :func:`drive` (``run``, ``observers``, ``stop_rules``
-    and the kind's ``extra_keys``); InputFileError naming the file if it is not one."""
+def load_checkpoint(path: Path, scenario: object | None = None, extra_keys: Sequence[str] = ()) -> dict:
+    """The contents of a checkpoint written by :func:`drive` (``run``, ``observers``, ``stop_rules``,
+    ``scenario`` and the kind's ``extra_keys``); InputFileError naming the file if it is not one,
+    InputError naming the differing fields if its scenario is not ``scenario`` (when given)."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint to resume from: {path} does not exist")
@@ -294,10 +297,12 @@ def load_checkpoint(path: Path, extra_keys: Sequence[str] = ()) -> dict:
     if not isinstance(saved["run"], SampledRun):
         raise InputFileError(f"{path} was written by an earlier version of pydem-edu: run without --resume to start "
                              "again")
+    if scenario is not None:
+        _check_same_scenario(path, saved["scenario"], scenario)
     return saved
 
 
-def check_same_scenario(path: Path, saved: object, requested: object) -> None:
+def _check_same_scenario(path: Path, saved: object, requested: object) -> None:
     """InputError naming the differing fields if the checkpoint's scenario is not the one asked for."""
     from dataclasses import asdict
 

@@ -24,7 +24,7 @@ from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.errors import InputError
 from pydem_edu.measure.flow import rms_speed
 from pydem_edu.measure.repose import repose_angle
-from pydem_edu.runs.driver import Checkpoint, SampledRun, TimeSeries, check_same_scenario, drive, load_checkpoint
+from pydem_edu.runs.driver import Checkpoint, SampledRun, TimeSeries, drive, load_checkpoint
 from pydem_edu.runs.outputs import log_line
 from pydem_edu.scenarios.preparation import settle
 from pydem_edu.scenarios.repose import PAPER_REPOSE, ReposeScenario, build_pile
@@ -61,7 +61,7 @@ class HeapAtRest:
 
 
 #: what a heap checkpoint holds besides the run, its observers and stop rules
-CHECKPOINT_EXTRA = ("scenario", "wall_before")
+CHECKPOINT_EXTRA = ("wall_before",)
 
 
 def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = None, *,
@@ -75,8 +75,7 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
     """
     started = wallclock.perf_counter()
     if resume:
-        saved = load_checkpoint(checkpoint_path, CHECKPOINT_EXTRA)
-        check_same_scenario(checkpoint_path, saved["scenario"], scenario)
+        saved = load_checkpoint(checkpoint_path, scenario, CHECKPOINT_EXTRA)
         run, observers, stop_rules, wall_before = (saved[k] for k in ("run", "observers", "stop_rules", "wall_before"))
         if log:
             log(f"resuming {scenario.name} at t = {run.time:.3f} s after the opening")
@@ -92,8 +91,7 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
         observers, stop_rules = [TimeSeries(HeapRow())], [HeapAtRest(scenario.rest_speed)]
     checkpoint = None
     if checkpoint_path is not None:
-        checkpoint = Checkpoint(checkpoint_path, {"scenario": scenario,
-                                                  "wall_before": wall_before + wallclock.perf_counter() - started},
+        checkpoint = Checkpoint(checkpoint_path, scenario, {"wall_before": wall_before + wallclock.perf_counter() - started},
                                 resume_command=f"pydem-edu run {scenario.name} --out {checkpoint_path.parent} --resume")
     drive(run, observers, stop_rules, progress=False, checkpoint=checkpoint)
     sim = run.sim
