@@ -133,7 +133,8 @@ def _repose(args: argparse.Namespace) -> int:
     from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
 
     scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, pour_damping=args.pour_damping,
-                              base_disc_factor=args.base_disc_factor, **(QUICK if args.quick else {}))
+                              base_disc_factor=args.base_disc_factor, pour_procedure=args.pour_procedure,
+                              **(QUICK if args.quick else {}))
     _require_seeds(args.seeds)
     if args.calibrate is not None and not 0.0 < args.calibrate < 90.0:
         raise InputError(f"--calibrate {args.calibrate:g} deg: the target repose angle must lie in (0, 90) deg")
@@ -150,6 +151,29 @@ def _repose(args: argparse.Namespace) -> int:
     print(f"{args.material}, phi_m = {scenario.friction_deg:g} deg: repose angle {study['mean_deg']:.2f} "
           f"+- {study['std_deg']:.2f} deg over {len(seeds)} packings (paper: {paper['angle_deg']:g} deg at "
           f"phi_m = {paper['phi_m']:g}); figure {out / 'repose.png'}")
+    return 0
+
+
+def _repose_fit(args: argparse.Namespace) -> int:
+    from pydem_edu.measure.calibration import calibration_markdown, heap_curves
+    from pydem_edu.scenarios.repose import PAPER_REPOSE
+
+    where = {}
+    for item in args.where:
+        key, separator, value = item.partition("=")
+        if not separator or not key:
+            raise InputError(f"--where {item!r}: write COLUMN=VALUE (an empty VALUE keeps the rows without one)")
+        where[key] = value
+    curves = heap_curves(args.tables, args.x, where)
+    if len(curves) < 2:
+        raise InputError(f"the tables hold {len(curves)} material(s) at rest ({', '.join(curves) or 'none'}): a fit "
+                         "and a prediction need two")
+    targets = {f"heap-{material}": paper["angle_deg"] for material, paper in PAPER_REPOSE.items()}
+    text = calibration_markdown(curves, args.x, targets, tolerance_deg=args.tolerance, draws=args.draws,
+                                seed=args.seed)
+    if args.out:
+        Path(args.out).write_text(text)
+    print(text, end="")
     return 0
 
 
@@ -241,6 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     repose = commands.add_parser("repose", help="angle of repose of a lab material (section 4.2), or calibrate phi_m")
     from pydem_edu.scenarios.chute import LAB_MATERIALS
+    from pydem_edu.scenarios.repose import POUR_PROCEDURES
 
     repose.add_argument("--material", required=True, choices=tuple(LAB_MATERIALS),
                         help="a laboratory material of Table 4")
@@ -253,10 +278,26 @@ def build_parser() -> argparse.ArgumentParser:
                         help="Cundall's local damping while the heap forms, in [0, 1) (default 0: none)")
     repose.add_argument("--base-disc-factor", type=float, default=1.0,
                         help="radius of the fixed base discs over the material's disc radius (default 1)")
+    repose.add_argument("--pour-procedure", choices=POUR_PROCEDURES, default="hopper",
+                        help="how the pile is made: poured from a hopper (default), or the wedge left behind a "
+                             "gate")
     repose.add_argument("--quick", action="store_true", help="a smaller heap")
     repose.add_argument("--out", default="repose", help="output directory (default: ./repose)")
     repose.add_argument("--overwrite", action="store_true")
     repose.set_defaults(handler=_repose)
+
+    fit = commands.add_parser("repose-fit", help="does one heap procedure calibrate both materials? fit a quantity on "
+                                            "one material's heaps, predict the other's angle (docs/section4.md)")
+    fit.add_argument("tables", nargs="+", help="report.csv tables of `pydem-edu sweep-report` over heaps")
+    fit.add_argument("--x", default="pour_damping", help="the fitted quantity: a column of the tables "
+                                                         "(default pour_damping)")
+    fit.add_argument("--where", action="append", default=[], metavar="COLUMN=VALUE",
+                     help="only the rows with this value, in the tables that have the column (repeatable)")
+    fit.add_argument("--tolerance", type=float, default=1.5, help="of the target angles [deg] (default 1.5)")
+    fit.add_argument("--draws", type=int, default=4000, help="resamplings of the packings (default 4000)")
+    fit.add_argument("--seed", type=int, default=0, help="of the resampling (default 0)")
+    fit.add_argument("--out", default=None, help="also write the Markdown to this file")
+    fit.set_defaults(handler=_repose_fit)
 
     section4 = commands.add_parser("section4", help="run the repose tests and chutes 87, 97, 117; write section4.md/.csv")
     section4.add_argument("--out", required=True)

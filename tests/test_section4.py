@@ -410,3 +410,68 @@ def test_the_pour_damping_and_the_base_discs_are_parameters_of_the_heap(monkeypa
     assert fine.base_radius == pytest.approx(0.5 * ReposeScenario(material="glass").base_radius)
     assert fine.disc_radius == ReposeScenario(material="glass").disc_radius
     assert len(fine.base()) > 1.9 * len(ReposeScenario(material="glass").base())
+
+
+def test_a_wedge_against_a_wall_is_measured_on_its_free_flank():
+    """A lattice pile cut by a wall on the left (a wedge): with flanks=("right",) the angle is the
+    free flank's, within its staircase bound; the stub left of the crest does not enter it."""
+    centres, radii = _lattice_pile(30.0, 25.0)
+    wedge = centres[:, 0] > -0.004  # the wall at x = -4 mm: two columns left of the apex remain
+    fit = repose_angle(centres[wedge], radii[wedge], base=0.0, bin_width=2e-3, flanks=("right",))
+    _assert_flank_is_the_staircase(fit["right"], 25.0, 2e-3)
+    assert fit["angle_deg"] == fit["right"]["angle_deg"]
+    both = repose_angle(centres, radii, base=0.0, bin_width=2e-3)
+    assert both["angle_deg"] == pytest.approx(0.5 * (both["left"]["angle_deg"] + both["right"]["angle_deg"]))
+    with pytest.raises(ValueError, match="flanks"):
+        repose_angle(centres, radii, base=0.0, bin_width=2e-3, flanks=("top",))
+    with pytest.raises(ValueError, match="flanks"):
+        repose_angle(centres, radii, base=0.0, bin_width=2e-3, flanks=())
+
+
+@pytest.mark.parametrize("material", ["glass", "vestolen"])
+def test_the_wedge_procedure_builds_a_gated_box_on_the_base(material):
+    """pour_procedure = "wedge": a box of the particles' area, wedge_aspect times as wide as high,
+    its gate at x = 0 (the wall removed at release), its back wall the left end wall; the base from
+    inside the back wall to base_extent box heights past the gate; no ceiling on the pile."""
+    wedge = ReposeScenario(material=material, pour_procedure="wedge", wedge_aspect=3.0)
+    box = wedge.wedge_box()
+    width, height = box[1, 0] - box[0, 0], box[2, 1] - box[1, 1]
+    assert width * height == pytest.approx(wedge.area, rel=1e-12)
+    assert width == pytest.approx(3.0 * height, rel=1e-12)
+    assert box[1, 0] == 0.0 and box[0, 1] == wedge.base_radius
+    np.testing.assert_array_equal(wedge.container(), box)
+    (gate,) = wedge.outlet_lid()
+    assert isinstance(gate, Segment) and gate.material.friction_deg == 0.0
+    np.testing.assert_array_equal(np.array([gate.start, gate.end]), box[1:3])
+    assert wedge.hopper_walls() == []
+    back, far = wedge.end_walls()
+    assert back.start[0] == box[0, 0] and back.material.friction_deg == wedge.friction_deg
+    base_x = np.array([b.position[0] for b in wedge.base()])
+    r = wedge.base_radius
+    assert base_x.min() - r >= box[0, 0] and base_x.min() - r - 2.0 * r < box[0, 0]
+    assert base_x.max() >= wedge.base_extent * height and far.start[0] == pytest.approx(base_x.max() + 2.0 * r)
+    assert np.allclose(np.diff(base_x), 2.0 * r)
+    assert math.isinf(wedge.heap_ceiling)
+    hopper = ReposeScenario(material=material)
+    assert hopper.heap_ceiling == hopper.base_radius + hopper.outlet_height
+    np.testing.assert_array_equal(hopper.container(), hopper.hopper())
+
+
+def test_the_hopper_heap_is_built_as_before_the_wedge_was_added():
+    """The default procedure's walls and base: end walls one base disc beyond the last disc at
+    +- (ceil(base_extent H / r) + 1) 2 r, the base discs at 2 r k for |k| <= ceil(base_extent H / r)."""
+    heap = ReposeScenario(material="vestolen")
+    r = heap.base_radius
+    n = math.ceil(heap.base_extent * heap.outlet_height / r)
+    half = (n + 1) * 2.0 * r
+    left, right = heap.end_walls()
+    assert (left.start[0], right.start[0]) == (-half, half)
+    assert [b.position[0] for b in heap.base()] == [2.0 * r * k for k in range(-n, n + 1)]
+    assert len(heap.hopper_walls()) == 2 and heap.outlet_lid()[0].start[1] == heap.base_radius + heap.outlet_height
+
+
+def test_the_pour_procedure_is_checked():
+    with pytest.raises(ValueError, match="pour_procedure = 'rain'; valid: hopper, wedge"):
+        ReposeScenario(pour_procedure="rain")
+    with pytest.raises(ValueError, match="wedge_aspect"):
+        ReposeScenario(pour_procedure="wedge", wedge_aspect=0.1)

@@ -10,7 +10,8 @@ Definition (choices marked *, docs/section4.md):
 3. Fit*: on each flank, a least-squares straight line through the surface points whose height
    above the base lies between ``fit_range[0]`` h and ``fit_range[1]`` h (the rounded crest and the
    toe are left out); the flank angle is atan of its slope.
-4. The repose angle is the mean of the two flank angles; both are reported.
+4. The repose angle is the mean of the two flank angles (or of the one flank named: the wedge
+   left behind a gate has one free flank); both are reported.
 
 Lengths in m, angles in degrees.
 """
@@ -59,16 +60,20 @@ def _flank(x: np.ndarray, top: np.ndarray, peak: int, step: int, base: float, he
 
 
 def repose_angle(centres: np.ndarray, radii: np.ndarray, base: float, bin_width: float,
-                 fit_range: tuple[float, float] = (0.15, 0.85), max_gap: float | None = None) -> dict:
+                 fit_range: tuple[float, float] = (0.15, 0.85), max_gap: float | None = None,
+                 flanks: tuple[str, ...] = ("left", "right")) -> dict:
     """The repose angle of the pile of discs (``centres``, ``radii``) on a base at y = ``base``.
 
     Returns {"angle_deg" (mean of the flanks that could be fitted), "left", "right" (each
     {"angle_deg", "slope", "intercept", "points", "x_range"} or None), "height_m",
     "surface": {"x", "top"}}.  The flank angle is positive when the surface falls away from the
     crest.  ``max_gap`` (default 3 bin widths) is the widest empty stretch within the heap.
+    ``flanks``: the flanks whose mean is the angle (("right",) for a wedge against a wall on its left).
     """
     if not 0.0 <= fit_range[0] < fit_range[1] <= 1.0:
         raise InputError(f"fit_range = {fit_range!r} must satisfy 0 <= low < high <= 1")
+    if not flanks or any(f not in ("left", "right") for f in flanks):
+        raise InputError(f"flanks = {flanks!r} must name 'left', 'right' or both")
     x, top = surface_profile(centres, radii, bin_width)
     max_gap = 3.0 * bin_width if max_gap is None else max_gap
     peak = int(np.argmax(top))
@@ -77,9 +82,10 @@ def repose_angle(centres: np.ndarray, radii: np.ndarray, base: float, bin_width:
         raise InputError(f"the pile's top {top[peak]:.4g} m is not above the base {base:.4g} m")
     left = _flank(x, top, peak, -1, base, height, fit_range, max_gap)
     right = _flank(x, top, peak, +1, base, height, fit_range, max_gap)
-    angles = [f["angle_deg"] for f in (left, right) if f is not None]
+    fitted = {"left": left, "right": right}
+    angles = [fitted[name]["angle_deg"] for name in flanks if fitted[name] is not None]
     if not angles:
-        raise InputError("neither flank of the pile has three surface points in the fit range: "
-                         "the pile is too small for this bin_width")
+        raise InputError(f"no flank of the pile named in flanks = {flanks!r} has three surface points in the fit "
+                         "range: the pile is too small for this bin_width")
     return {"angle_deg": float(np.mean(angles)), "left": left, "right": right, "height_m": height,
             "surface": {"x": x.tolist(), "top": top.tolist()}}

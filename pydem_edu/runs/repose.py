@@ -96,10 +96,11 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
     drive(run, observers, stop_rules, progress=False, checkpoint=checkpoint)
     sim = run.sim
     body_y = sim.bodies.position[:, 1]
-    in_heap = ~sim.bodies.fixed & (body_y < scenario.base_radius + scenario.outlet_height)  # not left in the hopper
+    in_heap = ~sim.bodies.fixed & (body_y < scenario.heap_ceiling)  # not left in the hopper
     mobile = in_heap[sim.discs.body]
     centres, radii = sim.disc_positions[mobile], sim.discs.radius[mobile]
-    fit = repose_angle(centres, radii, base=scenario.base_radius, bin_width=2.0 * scenario.disc_radius)
+    fit = repose_angle(centres, radii, base=scenario.base_radius, bin_width=2.0 * scenario.disc_radius,
+                       flanks=("right",) if scenario.is_wedge else ("left", "right"))
     at_rest = run.stop_reason == "at rest"
     result = {"angle_deg": fit["angle_deg"],
               "left_deg": fit["left"]["angle_deg"] if fit["left"] else None,

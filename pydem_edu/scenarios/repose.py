@@ -2,8 +2,9 @@
 
 "Numerical simulations were performed to reproduce the angle of repose of a pile of the granular
 material sited on a horizontal plane covered with fixed particles (bed friction angle equivalent
-to the macroscopic internal friction angle)."  The paper does not say how the pile was made.
-Our procedure (docs/section4.md), a heap poured from a hopper:
+to the macroscopic internal friction angle)."  The paper does not say how the pile was made; the
+laboratory angles it matches were measured on "a wedge-type pile".  Two procedures
+(``pour_procedure``, docs/section4.md); the default, ``"hopper"``, a heap poured from a hopper:
 
 1. A hopper (two frictionless walls ``hopper_half_angle`` from the vertical, an outlet
    ``outlet_diameters`` mean particle sizes wide, closed by a lid) holds ``count`` particles at
@@ -18,6 +19,16 @@ Our procedure (docs/section4.md), a heap poured from a hopper:
    10-20 deg flatter than its repose angle: the grains arrive with the momentum of the collapse.)
 3. Measure the repose angle of both flanks of the heap (the particles below the outlet;
    :func:`pydem_edu.measure.repose.repose_angle`).
+
+``"wedge"``, the wedge left behind a gate:
+
+1. A rectangular box ``wedge_aspect`` times as wide as it is high, on the same fixed-disc base,
+   between a back wall (x = -width, the material's phi_m) and a gate (x = 0), holds the
+   ``count`` particles, filled by REDF; the base runs on ``base_extent`` box heights past the gate.
+2. Settle in the closed box as above, remove the gate, and let the particles run out onto the
+   base until they are at rest (damping ``pour_damping`` as above).
+3. Measure the angle of the wedge that stays against the back wall: the flank that falls from
+   its crest towards the gate (the grains that ran out lie low on the base, below the fit's range).
 
 Contacts: HystereticCR(CRd) + Coulomb with phi_m between all particles, the fixed ones included
 (eq 3: the base has the material's own phi_m), the material of :mod:`pydem_edu.scenarios.chute`.
@@ -50,6 +61,9 @@ from pydem_edu.walls import Segment, Wall
 #: the quick version: fewer particles
 QUICK = {"count": 200}
 
+#: how the pile is made: poured from a hopper, or the wedge left behind a gate (module docstring)
+POUR_PROCEDURES = ("hopper", "wedge")
+
 #: the paper's calibration (section 4.2): phi_m -> repose angle
 PAPER_REPOSE = {"vestolen": {"phi_m": 28.5, "angle_deg": 33.5}, "glass": {"phi_m": 26.0, "angle_deg": 28.0}}
 
@@ -65,7 +79,9 @@ class ReposeScenario:
     ``base_extent`` (half-length of the fixed base in heap heights), ``base_disc_factor`` (the
     fixed discs' radius over the material's disc radius: 1 by default; smaller makes a smoother
     base); ``settle_damping``, ``settle_speed``; ``pour_damping`` (Cundall's chi while the heap
-    forms, in [0, 1), 0 by default), ``rest_speed``, ``max_duration``.
+    forms, in [0, 1), 0 by default), ``rest_speed``, ``max_duration``; ``pour_procedure``
+    ("hopper", the default, or "wedge": the module docstring) and, for the wedge, ``wedge_aspect``
+    (the box's width over its height, in [0.5, 10]; the hopper's keys are then unused).
     """
 
     kind: ClassVar[str] = "heap"
@@ -93,6 +109,8 @@ class ReposeScenario:
     rest_speed: float = 0.002
     max_duration: float = 4.0
     dt_safety: float = 0.1
+    pour_procedure: str = "hopper"
+    wedge_aspect: float = 2.0
 
     def __post_init__(self) -> None:
         require_lab_material(self.material)
@@ -115,6 +133,9 @@ class ReposeScenario:
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InputError(f"seed = {self.seed!r} must be an integer")
+        if self.pour_procedure not in POUR_PROCEDURES:
+            raise InputError(f"pour_procedure = {self.pour_procedure!r}; valid: {', '.join(POUR_PROCEDURES)}")
+        require_in_range("wedge_aspect", self.wedge_aspect, 0.5, 10.0)
 
     @classmethod
     def presets(cls) -> tuple[str, ...]:
@@ -204,32 +225,79 @@ class ReposeScenario:
         return np.array([[-0.5 * outlet, bottom], [0.5 * outlet, bottom], [top_half, bottom + height],
                          [-top_half, bottom + height]])
 
-    def base(self) -> list[Body]:
-        """The rough base: touching fixed discs centred on y = 0 over +- base_extent heap heights."""
-        half = self.base_extent * self.outlet_height
+    @property
+    def is_wedge(self) -> bool:
+        return self.pour_procedure == "wedge"
+
+    @property
+    def heap_ceiling(self) -> float:
+        """Height [m] below which a particle at rest belongs to the pile (the hopper's outlet; none for the wedge)."""
+        return math.inf if self.is_wedge else self.base_radius + self.outlet_height
+
+    def wedge_box(self) -> np.ndarray:
+        """The wedge's box (4, 2) [m]: ``wedge_aspect`` x H wide, H high, A = ``area``; the gate at x = 0."""
+        height = math.sqrt(self.area / self.wedge_aspect)
+        width = self.wedge_aspect * height
+        bottom = self.base_radius
+        return np.array([[-width, bottom], [0.0, bottom], [0.0, bottom + height], [-width, bottom + height]])
+
+    def container(self) -> np.ndarray:
+        """The polygon REDF fills: the hopper, or the wedge's box."""
+        return self.wedge_box() if self.is_wedge else self.hopper()
+
+    def _base_span(self) -> tuple[int, int]:
+        """First and last index k of the base discs (centres at x = 2 r k)."""
         r = self.base_radius
-        n = math.ceil(half / r)
+        if self.is_wedge:
+            box = self.wedge_box()
+            height = box[2, 1] - box[1, 1]
+            # from the first disc whose left edge is inside the back wall
+            return math.ceil((box[0, 0] + r) / (2.0 * r)), math.ceil(self.base_extent * height / r)
+        n = math.ceil(self.base_extent * self.outlet_height / r)
+        return -n, n
+
+    def base(self) -> list[Body]:
+        """The rough base: touching fixed discs centred on y = 0, over +- base_extent heap heights
+        (hopper) or from the back wall to base_extent box heights past the gate (wedge)."""
+        r = self.base_radius
+        first, last = self._base_span()
         material = self.particle
-        return [ParticleShape.disc(r).make(material, position=(2.0 * r * k, 0.0), fixed=True) for k in range(-n, n + 1)]
+        return [ParticleShape.disc(r).make(material, position=(2.0 * r * k, 0.0), fixed=True)
+                for k in range(first, last + 1)]
 
     def outlet_lid(self) -> list[Wall]:
-        """The lid closing the outlet, removed at release."""
+        """The wall removed at release: the lid closing the hopper's outlet, or the wedge's gate."""
+        smooth = Material(kn=self.kn, ks=self.ks, friction_deg=0.0)
+        if self.is_wedge:
+            box = self.wedge_box()
+            return [Segment(box[1], box[2], smooth)]
         c = self.hopper()
-        return [Segment(c[0], c[1], Material(kn=self.kn, ks=self.ks, friction_deg=0.0))]
+        return [Segment(c[0], c[1], smooth)]
 
     def hopper_walls(self) -> list[Wall]:
-        """The hopper's two frictionless inclined walls (they stay)."""
+        """The walls that stay: the hopper's two frictionless inclined walls (none for the wedge:
+        its back wall is an end wall)."""
+        if self.is_wedge:
+            return []
         c = self.hopper()
         wall = Material(kn=self.kn, ks=self.ks, friction_deg=0.0)
         return [Segment(c[0], c[3], wall), Segment(c[1], c[2], wall)]
 
     def end_walls(self) -> list[Wall]:
-        """Vertical walls at both ends of the base (nothing leaves the domain)."""
+        """Vertical walls at both ends of the base, with the material's phi_m (nothing leaves the
+        domain); the wedge's left one is its back wall."""
         r = self.base_radius
-        half = (math.ceil(self.base_extent * self.outlet_height / r) + 1) * 2.0 * r
-        top = float(self.hopper()[2, 1])
+        first, last = self._base_span()
         wall = Material(kn=self.kn, ks=self.ks, friction_deg=self.friction_deg)
-        return [Segment((-half, 0.0), (-half, top), wall), Segment((half, 0.0), (half, top), wall)]
+        if self.is_wedge:
+            box = self.wedge_box()
+            top = float(box[2, 1])
+            left = float(box[0, 0])
+        else:
+            top = float(self.hopper()[2, 1])
+            left = 2.0 * r * (first - 1)
+        right = 2.0 * r * (last + 1)
+        return [Segment((left, 0.0), (left, top), wall), Segment((right, 0.0), (right, top), wall)]
 
 
 _UNITS = {"name": "heap-MATERIAL by default", "material": "vestolen or glass",
@@ -240,14 +308,16 @@ _UNITS = {"name": "heap-MATERIAL by default", "material": "vestolen or glass",
           "dispersity": "sizes in [1-d, 1+d]", "kn": "N/m", "ks": "N/m", "base_extent": "heap heights",
           "base_disc_factor": "x the particles' disc radius", "settle_damping": "Cundall chi while settling",
           "pour_damping": "Cundall chi while the heap forms", "settle_speed": "m/s", "max_settle_time": "s",
-          "rest_speed": "m/s", "max_duration": "s", "dt_safety": "of the stability limit"}
+          "rest_speed": "m/s", "max_duration": "s", "dt_safety": "of the stability limit",
+          "pour_procedure": "hopper or wedge", "wedge_aspect": "the wedge box's width / height"}
 
 
 # ---------------------------------------------------------------------- building the run
 def build_pile(scenario: ReposeScenario) -> tuple[Simulation, list[int]]:
-    """The packed hopper above the fixed base; returns (simulation, index of the outlet lid)."""
+    """The packed hopper (or wedge box) above the fixed base; returns (simulation, index of the
+    wall removed at release: the outlet lid or the gate)."""
     wall_material = scenario.outlet_lid()[0].material
-    packing = redf_pack(scenario.hopper(), scenario.shape, scenario.particle, porosity=scenario.porosity,
+    packing = redf_pack(scenario.container(), scenario.shape, scenario.particle, porosity=scenario.porosity,
                         dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
                         wall_material=wall_material)
     bodies = packing.make_bodies(scenario.particle) + scenario.base()
