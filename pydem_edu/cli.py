@@ -162,7 +162,7 @@ def _repose_fit(args: argparse.Namespace) -> int:
     for item in args.where:
         key, separator, value = item.partition("=")
         if not separator or not key:
-            raise InputError(f"--where {item!r}: write COLUMN=VALUE (an empty VALUE keeps the rows without one)")
+            raise InputError(f"--where {item!r}: write [BASE:]COLUMN=VALUE (an empty VALUE: the column's default)")
         where[key] = value
     curves = heap_curves(args.tables, args.x, where)
     if len(curves) < 2:
@@ -291,8 +291,10 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("tables", nargs="+", help="report.csv tables of `pydem-edu sweep-report` over heaps")
     fit.add_argument("--x", default="pour_damping", help="the fitted quantity: a column of the tables "
                                                          "(default pour_damping)")
-    fit.add_argument("--where", action="append", default=[], metavar="COLUMN=VALUE",
-                     help="only the rows with this value, in the tables that have the column (repeatable)")
+    fit.add_argument("--where", action="append", default=[], metavar="[BASE:]COLUMN=VALUE",
+                     help="only the rows with this value, in the tables that have the column; BASE: only that "
+                          "material's rows, a table without the column counting as the default (empty) value "
+                          "(repeatable)")
     fit.add_argument("--tolerance", type=float, default=1.5, help="of the target angles [deg] (default 1.5)")
     fit.add_argument("--draws", type=int, default=4000, help="resamplings of the packings (default 4000)")
     fit.add_argument("--seed", type=int, default=0, help="of the resampling (default 0)")

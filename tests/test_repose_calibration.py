@@ -94,8 +94,22 @@ def test_the_repose_fit_command(tmp_path, capsys):
     # glass reaches 28 at 0.4 * 12/14; vestolen read there: 21 + 14 * 12/14 = 33
     assert "| heap-glass (28°) | 0.343" in text and "33.0°" in text and "-0.5°" in text
     assert main(["repose-fit", str(table), "--where", "nonsense"]) == 2
-    assert "COLUMN=VALUE" in capsys.readouterr().err
+    assert "[BASE:]COLUMN=VALUE" in capsys.readouterr().err
     one = tmp_path / "one.csv"
     _write_report(one, _rows("heap-glass", 0.0, [15.0]))
     assert main(["repose-fit", str(one)]) == 2
     assert "need two" in capsys.readouterr().err
+
+
+def test_a_filter_for_one_material_counts_a_missing_column_as_the_default(tmp_path):
+    """--where heap-glass:CRd=0.37 keeps glass only where CRd is 0.37; heap-vestolen:CRd= keeps
+    vestolen only at its default (a table without the column, or an empty value)."""
+    varied = tmp_path / "crd.csv"
+    columns = ("position", "status", "base", "pour_damping", "seed", "angle_deg", "at_rest", "CRd")
+    _write_report(varied, _rows("heap-glass", 0.1, [20.0, 22.0], CRd=0.37) + _rows("heap-glass", 0.1, [30.0], CRd=0.6)
+                  + _rows("heap-vestolen", 0.1, [40.0], CRd=0.85), columns=columns)
+    default = tmp_path / "default.csv"
+    _write_report(default, _rows("heap-glass", 0.1, [25.0]) + _rows("heap-vestolen", 0.1, [33.0, 35.0]))
+    curves = heap_curves([varied, default], "pour_damping", {"heap-glass:CRd": "0.37", "heap-vestolen:CRd": ""})
+    assert curves["heap-glass"].means() == pytest.approx([21.0])
+    assert curves["heap-vestolen"].means() == pytest.approx([34.0])

@@ -131,17 +131,19 @@ def heap_curves(paths: Sequence[str | Path], x: str, where: Mapping[str, str] | 
     """The mean curves of each material (the report's ``base``: "heap-glass", ...) from the tables of
     ``pydem-edu sweep-report`` at ``paths``: the heaps done and at rest, grouped by column ``x``.
 
-    ``where``: only the rows whose column has this value, in the tables that have the column (a
-    table without it, whose sweep did not vary it, is taken whole; an empty value keeps the rows
-    that left the column at its default).  A (base, x, seed) met twice is an error (the same heap
-    in two tables).
+    ``where``: {column: value}, only the rows whose column has this value, in the tables that have
+    the column (a table without it, whose sweep did not vary it, is taken whole).  A key
+    ``"BASE:column"`` filters only that material's rows, and strictly: a table without the column
+    counts as holding the empty value, the default (so ``{"heap-glass:CRd": "0.37",
+    "heap-vestolen:CRd": ""}`` takes glass at CRd 0.37 and vestolen at its default CRd).  A
+    (base, x, seed) met twice is an error (the same heap in two tables).
     """
     where = dict(where or {})
     cells: dict[str, dict[float, dict[int, float]]] = defaultdict(lambda: defaultdict(dict))
     for path in paths:
         with open(path, newline="") as handle:
             for row in csv.DictReader(handle):
-                if any(key in row and row[key] != value for key, value in where.items()):
+                if not _kept(row, where):
                     continue
                 if row.get("status") != "done" or row.get("at_rest") != "True" or not row.get("angle_deg"):
                     continue
@@ -154,6 +156,18 @@ def heap_curves(paths: Sequence[str | Path], x: str, where: Mapping[str, str] | 
     return {base: MeanCurve(tuple(sorted(grid)), tuple(np.array([grid[v][s] for s in sorted(grid[v])])
                                                        for v in sorted(grid)))
             for base, grid in cells.items()}
+
+
+def _kept(row: Mapping[str, str], where: Mapping[str, str]) -> bool:
+    """The row passes every filter of :func:`heap_curves`'s ``where``."""
+    for key, value in where.items():
+        base, separator, column = key.rpartition(":")
+        if separator:
+            if row.get("base") == base and row.get(column, "") != value:
+                return False
+        elif key in row and row[key] != value:
+            return False
+    return True
 
 
 def calibration_markdown(curves: Mapping[str, MeanCurve], x: str, targets: Mapping[str, float],
