@@ -139,3 +139,13 @@ def test_a_scenario_accepts_a_number_or_refuses_it_with_an_input_error(cls, data
     except InputError:
         return
     assert getattr(scenario, name) == value
+
+
+@pytest.mark.parametrize("cls", SCENARIOS, ids=lambda cls: cls.__name__)
+def test_a_huge_particle_scale_is_refused_by_name_not_by_an_overflow(cls):
+    """The example hypothesis found: particle_scale = 1e154 overflowed the largest grain's mass
+    (an OverflowError); a scale is refused above 1000 with the parameter's name."""
+    if "particle_scale" not in _float_fields(cls):
+        pytest.skip("no particle_scale")
+    with pytest.raises(InputError, match="particle_scale"):
+        replace(_default(cls), particle_scale=1.031369840764815e154)

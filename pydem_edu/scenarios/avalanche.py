@@ -175,7 +175,9 @@ class AvalancheParameters:
             require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
         for name in ("CRd", "CRs"):
             require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
-        for name in ("density", "kn", "ks", "kn_bed", "ks_bed", "particle_scale", "settle_speed", "max_settle_time",
+        # at 1000 times the paper's sizes (300 m grains) no particle fits any slope of the paper's scale
+        require_in_range("particle_scale", self.particle_scale, 0.0, 1000.0, low_inclusive=False)
+        for name in ("density", "kn", "ks", "kn_bed", "ks_bed", "settle_speed", "max_settle_time",
                      "rest_speed", "rest_window", "max_duration", "flow_time", "window_width", "sample_interval",
                      "frame_interval"):
             require_positive(name, getattr(self, name))
@@ -195,7 +197,7 @@ class AvalancheParameters:
         than ``Simulation``'s ``max_self_weight_overlap`` (0.05 radii) into its support at rest."""
         base = PARTICLE_TYPES[self.particle_type]
         largest = self.particle_scale * (1.0 + self.dispersity)  # size factors in [1 - d, 1 + d]
-        mass = self.density * math.pi * sum(r * r for _, _, r in base.discs) * largest**2  # sum of disc areas
+        mass = self.density * math.pi * sum(r * r for _, _, r in base.discs) * largest * largest  # sum of disc areas
         radius = min(r for _, _, r in base.discs) * largest
         rest = min(self.CRd, self.CRs) if self.normal_law == "hysteretic_cr" else 1.0
         softest = min(series_stiffness(self.kn, self.kn), series_stiffness(self.kn, self.kn_bed))

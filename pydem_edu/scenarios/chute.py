@@ -168,7 +168,9 @@ class ChuteScenario:
         if self.slip_limit_force not in SLIP_LIMIT_FORCES:
             raise InputError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
-        for name in ("kn", "ks", "kn_bed", "ks_bed", "particle_scale", "arc_radius", "gate_distance", "flat_length",
+        # at 1000 times the experiment's sizes (4 m grains in a chute of metres) the run means nothing
+        require_in_range("particle_scale", self.particle_scale, 0.0, 1000.0, low_inclusive=False)
+        for name in ("kn", "ks", "kn_bed", "ks_bed", "arc_radius", "gate_distance", "flat_length",
                      "settle_speed", "max_settle_time", "rest_speed", "rest_window", "max_duration",
                      "sample_interval", "frame_interval"):
             require_positive(name, getattr(self, name))
