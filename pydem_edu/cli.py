@@ -158,13 +158,16 @@ def _repose_fit(args: argparse.Namespace) -> int:
     from pydem_edu.measure.calibration import calibration_markdown, heap_curves
     from pydem_edu.scenarios.repose import PAPER_REPOSE
 
-    where = {}
-    for item in args.where:
-        key, separator, value = item.partition("=")
-        if not separator or not key:
-            raise InputError(f"--where {item!r}: write [BASE:]COLUMN=VALUE (an empty VALUE: the column's default)")
-        where[key] = value
-    curves = heap_curves(args.tables, args.x, where)
+    where, defaults = {}, {}
+    for option, items, target in (("--where", args.where, where), ("--default", args.default, defaults)):
+        for item in items:
+            key, separator, value = item.partition("=")
+            if not separator or not key:
+                form = "[BASE:]COLUMN=VALUE (an empty VALUE: the column's default)" if option == "--where" \
+                    else "COLUMN=VALUE"
+                raise InputError(f"{option} {item!r}: write {form}")
+            target[key] = value
+    curves = heap_curves(args.tables, args.x, where, defaults)
     if len(curves) < 2:
         raise InputError(f"the tables hold {len(curves)} material(s) at rest ({', '.join(curves) or 'none'}): a fit "
                          "and a prediction need two")
@@ -295,6 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="only the rows with this value, in the tables that have the column; BASE: only that "
                           "material's rows, a table without the column counting as the default (empty) value "
                           "(repeatable)")
+    fit.add_argument("--default", action="append", default=[], metavar="COLUMN=VALUE",
+                     help="the column's value in the tables without it (their sweep fixed it in [scenario]; "
+                          "repeatable)")
     fit.add_argument("--tolerance", type=float, default=1.5, help="of the target angles [deg] (default 1.5)")
     fit.add_argument("--draws", type=int, default=4000, help="resamplings of the packings (default 4000)")
     fit.add_argument("--seed", type=int, default=0, help="of the resampling (default 0)")

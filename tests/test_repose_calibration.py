@@ -113,3 +113,19 @@ def test_a_filter_for_one_material_counts_a_missing_column_as_the_default(tmp_pa
     curves = heap_curves([varied, default], "pour_damping", {"heap-glass:CRd": "0.37", "heap-vestolen:CRd": ""})
     assert curves["heap-glass"].means() == pytest.approx([21.0])
     assert curves["heap-vestolen"].means() == pytest.approx([34.0])
+
+
+def test_a_column_fixed_by_the_sweep_is_given_with_default(tmp_path, capsys):
+    """A sweep that fixed pour_damping in [scenario] reports no such column: --default gives it."""
+    fixed = tmp_path / "fixed.csv"
+    _write_report(fixed, [{**row} for row in _rows("heap-glass", "", [26.0, 28.0]) + _rows("heap-vestolen", "", [31.0, 33.0])],
+                  columns=("position", "status", "base", "seed", "angle_deg", "at_rest"))
+    grid = tmp_path / "grid.csv"
+    _write_report(grid, _rows("heap-glass", 0.4, [30.0, 32.0]) + _rows("heap-vestolen", 0.4, [35.0, 37.0]))
+    curves = heap_curves([fixed, grid], "pour_damping", defaults={"pour_damping": "0.3"})
+    assert curves["heap-glass"].x == (0.3, 0.4) and curves["heap-glass"].means() == pytest.approx([27.0, 31.0])
+    with pytest.raises(ValueError, match="column x = 'pour_damping'"):
+        heap_curves([fixed], "pour_damping")
+    assert main(["repose-fit", str(fixed), str(grid), "--default", "pour_damping=0.3", "--draws", "10"]) == 0
+    assert "| heap-glass (28°) | 0.325" in capsys.readouterr().out
+    assert main(["repose-fit", str(grid), "--default", "oops"]) == 2

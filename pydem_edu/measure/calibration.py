@@ -127,7 +127,8 @@ def fit_and_predict(fitted: MeanCurve, predicted: MeanCurve, fit_target_deg: flo
                             draws, len(fits), len(predictions), share)
 
 
-def heap_curves(paths: Sequence[str | Path], x: str, where: Mapping[str, str] | None = None) -> dict[str, MeanCurve]:
+def heap_curves(paths: Sequence[str | Path], x: str, where: Mapping[str, str] | None = None,
+                defaults: Mapping[str, str] | None = None) -> dict[str, MeanCurve]:
     """The mean curves of each material (the report's ``base``: "heap-glass", ...) from the tables of
     ``pydem-edu sweep-report`` at ``paths``: the heaps done and at rest, grouped by column ``x``.
 
@@ -136,13 +137,17 @@ def heap_curves(paths: Sequence[str | Path], x: str, where: Mapping[str, str] | 
     ``"BASE:column"`` filters only that material's rows, and strictly: a table without the column
     counts as holding the empty value, the default (so ``{"heap-glass:CRd": "0.37",
     "heap-vestolen:CRd": ""}`` takes glass at CRd 0.37 and vestolen at its default CRd).  A
-    (base, x, seed) met twice is an error (the same heap in two tables).
+    (base, x, seed) met twice is an error (the same heap in two tables).  ``defaults``: {column:
+    value} for the tables without the column (a sweep that fixed it in its ``[scenario]`` table,
+    which the report does not list), applied before ``where``.
     """
     where = dict(where or {})
+    defaults = dict(defaults or {})
     cells: dict[str, dict[float, dict[int, float]]] = defaultdict(lambda: defaultdict(dict))
     for path in paths:
         with open(path, newline="") as handle:
             for row in csv.DictReader(handle):
+                row = {**defaults, **row}
                 if not _kept(row, where):
                     continue
                 if row.get("status") != "done" or row.get("at_rest") != "True" or not row.get("angle_deg"):
