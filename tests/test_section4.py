@@ -475,3 +475,17 @@ def test_the_pour_procedure_is_checked():
         ReposeScenario(pour_procedure="rain")
     with pytest.raises(ValueError, match="wedge_aspect"):
         ReposeScenario(pour_procedure="wedge", wedge_aspect=0.1)
+
+
+def test_a_quick_wedge_runs_through_the_cli(tmp_path, capsys):
+    """--pour-procedure wedge reaches the scenario: the heap at rest is measured on its free flank
+    only (the angle is the right flank's), and the study records the procedure."""
+    out = tmp_path / "wedge"
+    assert main(["repose", "--material", "glass", "--quick", "--seeds", "1", "--pour-procedure", "wedge",
+                 "--pour-damping", "0.3", "--out", str(out)]) == 0
+    study = json.loads((out / "repose.json").read_text())
+    (run,) = study["runs"]
+    assert run["scenario"]["pour_procedure"] == "wedge" and run["scenario"]["pour_damping"] == 0.3
+    assert run["at_rest"] and run["right_deg"] is not None and run["angle_deg"] == run["right_deg"]
+    assert run["left_in_hopper"] == 0 and 5.0 < run["angle_deg"] < 60.0
+    assert (out / "repose.png").exists()
