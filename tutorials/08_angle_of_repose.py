@@ -74,10 +74,11 @@ for material in ("vestolen", "glass"):
 # rolling allows, whatever φm. The vestolen clumps do not roll *freely* as a disc does, since
 # turning a clump lifts its centre of mass, so they stand steeper; but a clump this close to round
 # (S_f = 1.6) can still roll by tipping over one of its discs (see below), and it is that rolling,
-# not sliding, that limits their heap. The glass beads' high restitution between particles also
-# keeps them bouncing down the flanks: CRd = 0.85 (e ≈ 0.92, measured for glass beads by Foerster
-# et al. 1994) is our choice, not the paper's, which gives no value of CRd (its Table 4 gives only
-# the restitution of the beads on the linings; docs/section4.md).
+# not sliding, that limits their heap. It is not the glass beads' bounce: their rebound between
+# particles, CRd = 0.85 (e ≈ 0.92, measured for glass beads by Foerster et al. 1994), is our choice,
+# not the paper's, which gives no value of CRd (its Table 4 gives only the restitution of the beads
+# on the linings), and a lower CRd makes the glass heap slightly flatter still, not steeper
+# (docs/section4.md, stage G: −1.5° at CRd = 0.37).
 
 # %%
 for material, study in studies.items():
@@ -160,17 +161,23 @@ print(f"figure: {OUT / '08_repose_against_friction.png'}")
 # * **Why**: once the contacts hardly slide, a heap of rigid, nearly round grains fails by rolling,
 #   which friction does not resist (above). How the paper's piles were made is not said: the damping
 #   while the heap forms (Exercise 1: more than 20° for the glass heap) and the roughness of the base
-#   (Exercise 2) move the angle more than φm does; the glass beads' CRd = 0.85 is our choice; a
-#   rolling resistance, which the paper does not mention, would raise the plateau.
-# * **Could the damping be the calibrated quantity instead of φm?** Measured over 277 heaps
-#   (docs/section4.md, "Can one heap procedure calibrate both materials?"): no. In every procedure
-#   tried (pour damping, pile size, base discs, outlet height and width, a φm offset) vestolen stands
-#   8.5° to 18.5° above glass, against the paper's 5.5°; fitting χ on glass predicts vestolen at least
-#   4° too steep (37.5° for 33.5° at best), fitting it on vestolen predicts glass at least 3.6° too flat.
+#   (Exercise 2) move the angle more than φm does; a rolling resistance, which the paper does not
+#   mention, would raise the plateau.
+# * **Could the damping be the calibrated quantity instead of φm?** Measured over 478 heaps
+#   (docs/section4.md, "Can one heap procedure calibrate both materials?"): not with this hopper
+#   heap, yes with the laboratory's own kind of pile. In every hopper procedure tried (pour damping,
+#   pile size, base discs, outlet height and width, a φm offset, the rebound CRd) vestolen stands
+#   8.5° to 18.5° above glass, against the paper's 5.5°; fitting χ on glass predicts vestolen at
+#   least 4° too steep (37.5° for 33.5° at best). The wedge left behind a gate
+#   (`pour_procedure="wedge"`) with 800 particles closes the gap: χ = 0.33 gives glass its 28°, and
+#   vestolen then stands at 33.6° (31.9-34.8° over resampled packings), on the paper's 33.5°. The
+#   heaps of this tutorial stay the hopper's, to show why.
 # * **Test it**: the damping, on the vestolen heap. Set `POUR_CHI = 0.7` (PFC2D's default for
 #   quasi-static problems) and the material of Exercise 1 to `"vestolen"`: does a damped pour bring
 #   the heap near 33.5°, and does φm then set the angle again (add a `phi_m=` to the scenario)? From
-#   the shell: `pydem-edu repose --material vestolen --pour-damping 0.7 --calibrate 33.5`.
+#   the shell: `pydem-edu repose --material vestolen --pour-damping 0.7 --calibrate 33.5`, and the
+#   wedge (400 particles, noisier than 800): `pydem-edu repose --material vestolen
+#   --pour-procedure wedge --pour-damping 0.33`.
 
 # %% [markdown]
 # ## Exercises
