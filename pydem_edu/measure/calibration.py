@@ -179,11 +179,9 @@ def calibration_markdown(curves: Mapping[str, MeanCurve], x: str, targets: Mappi
                          tolerance_deg: float = 1.5, draws: int = 4000, seed: int = 0) -> str:
     """The mean curves and, for each ordered pair of materials, the fit on the first and the
     prediction of the second, as Markdown (what ``pydem-edu repose-fit`` prints)."""
-    lines = [f"Mean repose angle ± sd over the packings (n) at each {x}:", "",
-             "| material | " + " | ".join(f"{x} = {v:g}" for v in sorted({v for c in curves.values() for v in c.x}))
-             + " |"]
     grid = sorted({v for c in curves.values() for v in c.x})
-    lines.append("|---|" + "---|" * len(grid))
+    lines = [f"Mean repose angle ± sd over the packings (n) at each {x}:", "",
+             "| material | " + " | ".join(f"{x} = {v:g}" for v in grid) + " |", "|---|" + "---|" * len(grid)]
     for base, curve in sorted(curves.items()):
         cells = {v: a for v, a in zip(curve.x, curve.angles, strict=True)}
         lines.append(f"| {base} | " + " | ".join(
