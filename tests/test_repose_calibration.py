@@ -118,7 +118,7 @@ def test_a_filter_for_one_material_counts_a_missing_column_as_the_default(tmp_pa
 def test_a_column_fixed_by_the_sweep_is_given_with_default(tmp_path, capsys):
     """A sweep that fixed pour_damping in [scenario] reports no such column: --default gives it."""
     fixed = tmp_path / "fixed.csv"
-    _write_report(fixed, [{**row} for row in _rows("heap-glass", "", [26.0, 28.0]) + _rows("heap-vestolen", "", [31.0, 33.0])],
+    _write_report(fixed, _rows("heap-glass", "", [26.0, 28.0]) + _rows("heap-vestolen", "", [31.0, 33.0]),
                   columns=("position", "status", "base", "seed", "angle_deg", "at_rest"))
     grid = tmp_path / "grid.csv"
     _write_report(grid, _rows("heap-glass", 0.4, [30.0, 32.0]) + _rows("heap-vestolen", 0.4, [35.0, 37.0]))
