@@ -132,9 +132,9 @@ def _repose(args: argparse.Namespace) -> int:
     from pydem_edu.runs.repose import write_calibration, write_repose_study
     from pydem_edu.scenarios.repose import PAPER_REPOSE, QUICK, ReposeScenario
 
-    scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, pour_damping=args.pour_damping,
-                              base_disc_factor=args.base_disc_factor, pour_procedure=args.pour_procedure,
-                              **(QUICK if args.quick else {}))
+    given = {key: getattr(args, key) for key in ("count", "pour_damping", "base_disc_factor", "pour_procedure")
+             if getattr(args, key) is not None}  # the rest: the scenario's (calibrated) defaults
+    scenario = ReposeScenario(material=args.material, phi_m=args.phi_m, **({**QUICK, **given} if args.quick else given))
     _require_seeds(args.seeds)
     if args.calibrate is not None and not 0.0 < args.calibrate < 90.0:
         raise InputError(f"--calibrate {args.calibrate:g} deg: the target repose angle must lie in (0, 90) deg")
@@ -268,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     repose = commands.add_parser("repose", help="angle of repose of a lab material (section 4.2), or calibrate phi_m")
     from pydem_edu.scenarios.chute import LAB_MATERIALS
-    from pydem_edu.scenarios.repose import POUR_PROCEDURES
+    from pydem_edu.scenarios.repose import POUR_PROCEDURES, QUICK, ReposeScenario
 
     repose.add_argument("--material", required=True, choices=tuple(LAB_MATERIALS),
                         help="a laboratory material of Table 4")
@@ -277,14 +277,19 @@ def build_parser() -> argparse.ArgumentParser:
     repose.add_argument("--calibrate", type=float, default=None, metavar="ANGLE",
                         help="find phi_m in [5, 45] deg giving this repose angle [deg] by bisection; exit status 1 "
                              "if no phi_m gets within 0.5 deg (calibration.json and .png say why)")
-    repose.add_argument("--pour-damping", type=float, default=0.0, metavar="CHI",
-                        help="Cundall's local damping while the heap forms, in [0, 1) (default 0: none)")
-    repose.add_argument("--base-disc-factor", type=float, default=1.0,
-                        help="radius of the fixed base discs over the material's disc radius (default 1)")
-    repose.add_argument("--pour-procedure", choices=POUR_PROCEDURES, default="hopper",
-                        help="how the pile is made: poured from a hopper (default), or the wedge left behind a "
-                             "gate")
-    repose.add_argument("--quick", action="store_true", help="a smaller heap")
+    defaults = ReposeScenario()
+    repose.add_argument("--count", type=int, default=None, metavar="N",
+                        help=f"particles in the pile (default {defaults.count}; {QUICK['count']} with --quick)")
+    repose.add_argument("--pour-damping", type=float, default=None, metavar="CHI",
+                        help="Cundall's local damping while the heap forms, in [0, 1) "
+                             f"(default {defaults.pour_damping:g}, the calibrated value: docs/section4.md)")
+    repose.add_argument("--base-disc-factor", type=float, default=None,
+                        help="radius of the fixed base discs over the material's disc radius "
+                             f"(default {defaults.base_disc_factor:g})")
+    repose.add_argument("--pour-procedure", choices=POUR_PROCEDURES, default=None,
+                        help="how the pile is made: the wedge left behind a gate, or poured from a hopper "
+                             f"(default {defaults.pour_procedure})")
+    repose.add_argument("--quick", action="store_true", help=f"a smaller heap ({QUICK['count']} particles)")
     repose.add_argument("--out", default="repose", help="output directory (default: ./repose)")
     repose.add_argument("--overwrite", action="store_true")
     repose.set_defaults(handler=_repose)

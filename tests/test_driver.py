@@ -128,7 +128,7 @@ def test_a_heap_interrupted_and_resumed_is_the_uninterrupted_heap(tmp_path, monk
     whole, split = tmp_path / "whole", tmp_path / "split"
     whole.mkdir(), split.mkdir()
     runner.run_heap(scenario, whole, **QUIET)
-    _interrupt_at_sample(monkeypatch, runner.HeapRow, 40)
+    _interrupt_at_sample(monkeypatch, runner.HeapRow, 15)  # of 32 samples
     with pytest.raises(KeyboardInterrupt):
         runner.run_heap(scenario, split, **QUIET)
     monkeypatch.undo()

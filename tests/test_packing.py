@@ -128,5 +128,6 @@ def test_a_jam_the_walls_do_not_feel_is_relaxed_before_the_packing_ends() -> Non
     from pydem_edu.scenarios.kinds import load_scenario
     from pydem_edu.scenarios.repose import build_pile
 
-    sim, _ = build_pile(load_scenario("heap-vestolen", outlet_height_factor=1.0, seed=2))
+    sim, _ = build_pile(load_scenario("heap-vestolen", pour_procedure="hopper", count=400, outlet_height_factor=1.0,
+                                      seed=2))
     assert sim.largest_overlap_fraction(walls=False) <= 0.05

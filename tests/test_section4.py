@@ -276,40 +276,71 @@ def test_chute_vtk_holds_the_final_state_and_the_simulations_disc_velocities(tmp
     np.testing.assert_array_equal(state["velocities"], written)  # the final state keeps the last frame's
 
 
-#: The quick glass heap (200 discs, no pour damping, base discs of the particles' radius) over 20
-#: packings, seeds 0-19, measured on this code (Leapfrog's start-up half kick included): 9.22, 9.69,
-#: 7.98, 9.90, 10.04, 11.70, 10.19, 10.01, 8.90, 8.80, 9.14, 10.14, 9.91, 11.00, 8.72, 9.80, 11.10,
-#: 9.81, 9.42, 9.41 deg; mean 9.74 deg, standard deviation 0.87 deg.  All far below phi_m = 26 deg:
-#: round discs fail by rolling, which friction does not resist (docs/section4.md).
+#: The quick glass hopper heap (200 discs, pour_procedure "hopper", no pour damping, base discs of
+#: the particles' radius) over 20 packings, seeds 0-19, measured on this code (Leapfrog's start-up
+#: half kick included): 9.22, 9.69, 7.98, 9.90, 10.04, 11.70, 10.19, 10.01, 8.90, 8.80, 9.14, 10.14,
+#: 9.91, 11.00, 8.72, 9.80, 11.10, 9.81, 9.42, 9.41 deg; mean 9.74 deg, standard deviation 0.87 deg.
+#: All far below phi_m = 26 deg: round discs fail by rolling, which friction does not resist
+#: (docs/section4.md).
 QUICK_GLASS_HEAPS = {"mean_deg": 9.74, "std_deg": 0.87, "packings": 20}
+#: The quick glass heap at the scenario's defaults (400 discs, the wedge behind a gate, chi = 0.33)
+#: over 20 packings, seeds 0-19, measured on this code: 33.89, 30.75, 25.83, 32.32, 28.60, 31.10,
+#: 32.67, 26.35, 36.09, 35.47, 25.88, 27.52, 29.73, 31.99, 29.46, 33.43, 27.28, 27.77, 29.50,
+#: 27.92 deg; mean 30.18 deg, standard deviation 3.12 deg (a wedge spreads more than the hopper
+#: heap: its one flank is short).
+QUICK_GLASS_WEDGES = {"mean_deg": 30.18, "std_deg": 3.12, "packings": 20}
 #: Student's t for a two-sided 99.9 % interval with 19 degrees of freedom (scipy.stats.t.ppf(0.9995, 19))
 T_999_19_DOF = 3.883
 
 
-def quick_glass_heap_interval() -> tuple[float, float]:
-    """The 99.9 % prediction interval [deg] of one more quick glass heap: mean +- t sd sqrt(1 + 1/n).
+def quick_heap_interval(measured: dict, heaps: int = 1) -> tuple[float, float]:
+    """The 99.9 % prediction interval [deg] of the mean of ``heaps`` more quick heaps of other
+    packings: mean +- t sd sqrt(1 / heaps + 1 / n), from the ``measured`` spread over n packings.
 
-    A change to the integration (the time step, the start-up) or to the packing makes seed 0's heap a
-    new draw from the spread over packings (the flow is chaotic), so this is where the heap of the
-    test may land without anything being wrong: 6.3-13.2 deg.  Should a legitimate change move it
-    out, measure the spread again (20 seeds, ``repose_study``) and update QUICK_GLASS_HEAPS.
+    A change to the integration (the time step, the start-up) or to the packing makes a seed's heap
+    a new draw from the spread over packings (the flow is chaotic), so this is where the heaps of
+    the test may land without anything being wrong.  Should a legitimate change move them out,
+    measure the spread again (20 seeds, ``repose_study``) and update the measured dict.
     """
-    n = QUICK_GLASS_HEAPS["packings"]
-    half_width = T_999_19_DOF * QUICK_GLASS_HEAPS["std_deg"] * math.sqrt(1.0 + 1.0 / n)
-    return QUICK_GLASS_HEAPS["mean_deg"] - half_width, QUICK_GLASS_HEAPS["mean_deg"] + half_width
+    n = measured["packings"]
+    half_width = T_999_19_DOF * measured["std_deg"] * math.sqrt(1.0 / heaps + 1.0 / n)
+    return measured["mean_deg"] - half_width, measured["mean_deg"] + half_width
 
 
-def test_quick_repose_runs_through_the_cli(tmp_path, capsys):
-    """One quick glass heap through the CLI: at rest, both flanks fitted, and its angle within the
-    spread of the heaps of other packings (``quick_glass_heap_interval``).  The heaps of a changed
-    procedure lie outside it (seed 0, measured with this code): 29.4 deg with pour damping 0.3, 5.0
-    and 15.9 deg on base discs of 0.3 and 2 particle radii."""
+def test_a_quick_hopper_heap_runs_through_the_cli(tmp_path, capsys):
+    """One quick glass heap poured from the hopper (the first calibration attempts' procedure) through
+    the CLI: at rest, both flanks fitted, and its angle within the spread of the heaps of other
+    packings (6.3-13.2 deg).  The heaps of a changed procedure lie outside it (seed 0, measured with
+    this code): 29.4 deg with pour damping 0.3, 5.0 and 15.9 deg on base discs of 0.3 and 2 particle
+    radii."""
     out = tmp_path / "repose"
-    assert main(["repose", "--material", "glass", "--quick", "--seeds", "1", "--out", str(out)]) == 0
+    assert main(["repose", "--material", "glass", "--count", "200", "--seeds", "1", "--pour-procedure", "hopper",
+                 "--pour-damping", "0", "--out", str(out)]) == 0
     study = json.loads((out / "repose.json").read_text())
     (run,) = study["runs"]
+    assert run["scenario"]["pour_procedure"] == "hopper" and run["scenario"]["pour_damping"] == 0.0
+    assert run["scenario"]["count"] == 200
     assert run["at_rest"] and run["left_deg"] is not None and run["right_deg"] is not None
-    low, high = quick_glass_heap_interval()
+    low, high = quick_heap_interval(QUICK_GLASS_HEAPS)
+    assert low <= study["mean_deg"] <= high, (study["mean_deg"], low, high)
+    assert (out / "repose.png").exists()
+    assert "repose angle" in capsys.readouterr().out
+
+
+def test_the_default_quick_heap_is_the_calibrated_wedge(tmp_path, capsys):
+    """The CLI's heap without options is the scenario's calibrated one: the wedge behind a gate with
+    chi = 0.33, measured on its free flank only (the angle is the right flank's).  The mean of three
+    quick glass wedges lies within the spread of the means of three others (22.7-37.7 deg).  A heap
+    without pour damping lies below it (seeds 0-2, measured with this code: 15.9 deg); chi = 0.7
+    (36.1) and base discs of 0.3 radii (23.1) do not leave it: the wedges' spread hides them."""
+    out = tmp_path / "wedge"
+    assert main(["repose", "--material", "glass", "--quick", "--seeds", "3", "--out", str(out)]) == 0
+    study = json.loads((out / "repose.json").read_text())
+    for run in study["runs"]:
+        assert run["scenario"]["pour_procedure"] == "wedge" and run["scenario"]["pour_damping"] == 0.33
+        assert run["at_rest"] and run["right_deg"] is not None and run["angle_deg"] == run["right_deg"]
+        assert run["left_in_hopper"] == 0
+    low, high = quick_heap_interval(QUICK_GLASS_WEDGES, heaps=3)
     assert low <= study["mean_deg"] <= high, (study["mean_deg"], low, high)
     assert (out / "repose.png").exists()
     assert "repose angle" in capsys.readouterr().out
@@ -385,7 +416,7 @@ def test_the_calibration_command_writes_its_result_and_figure(monkeypatch, tmp_p
 
 
 def test_the_pour_damping_and_the_base_discs_are_parameters_of_the_heap(monkeypatch):
-    """The damping during the pour is Cundall's chi = pour_damping (none by default); the base discs
+    """The damping during the pour is Cundall's chi = pour_damping (none at chi = 0); the base discs
     scale with base_disc_factor while the skin and the fit's bins keep the material's disc size."""
     import pydem_edu.runs.repose as repose
     from pydem_edu.damping import CundallLocalDamping, NoDamping
@@ -452,15 +483,15 @@ def test_the_wedge_procedure_builds_a_gated_box_on_the_base(material):
     assert base_x.max() >= wedge.base_extent * height and far.start[0] == pytest.approx(base_x.max() + 2.0 * r)
     assert np.allclose(np.diff(base_x), 2.0 * r)
     assert math.isinf(wedge.heap_ceiling)
-    hopper = ReposeScenario(material=material)
+    hopper = ReposeScenario(material=material, pour_procedure="hopper")
     assert hopper.heap_ceiling == hopper.base_radius + hopper.outlet_height
     np.testing.assert_array_equal(hopper.container(), hopper.hopper())
 
 
 def test_the_hopper_heap_is_built_as_before_the_wedge_was_added():
-    """The default procedure's walls and base: end walls one base disc beyond the last disc at
+    """The hopper procedure's walls and base (its old defaults, 400 particles): end walls one base disc beyond the last disc at
     +- (ceil(base_extent H / r) + 1) 2 r, the base discs at 2 r k for |k| <= ceil(base_extent H / r)."""
-    heap = ReposeScenario(material="vestolen")
+    heap = ReposeScenario(material="vestolen", pour_procedure="hopper", count=400, pour_damping=0.0)
     r = heap.base_radius
     n = math.ceil(heap.base_extent * heap.outlet_height / r)
     half = (n + 1) * 2.0 * r
@@ -471,21 +502,7 @@ def test_the_hopper_heap_is_built_as_before_the_wedge_was_added():
 
 
 def test_the_pour_procedure_is_checked():
-    with pytest.raises(ValueError, match="pour_procedure = 'rain'; valid: hopper, wedge"):
+    with pytest.raises(ValueError, match="pour_procedure = 'rain'; valid: wedge, hopper"):
         ReposeScenario(pour_procedure="rain")
     with pytest.raises(ValueError, match="wedge_aspect"):
         ReposeScenario(pour_procedure="wedge", wedge_aspect=0.1)
-
-
-def test_a_quick_wedge_runs_through_the_cli(tmp_path, capsys):
-    """--pour-procedure wedge reaches the scenario: the heap at rest is measured on its free flank
-    only (the angle is the right flank's), and the study records the procedure."""
-    out = tmp_path / "wedge"
-    assert main(["repose", "--material", "glass", "--quick", "--seeds", "1", "--pour-procedure", "wedge",
-                 "--pour-damping", "0.3", "--out", str(out)]) == 0
-    study = json.loads((out / "repose.json").read_text())
-    (run,) = study["runs"]
-    assert run["scenario"]["pour_procedure"] == "wedge" and run["scenario"]["pour_damping"] == 0.3
-    assert run["at_rest"] and run["right_deg"] is not None and run["angle_deg"] == run["right_deg"]
-    assert run["left_in_hopper"] == 0 and 5.0 < run["angle_deg"] < 60.0
-    assert (out / "repose.png").exists()

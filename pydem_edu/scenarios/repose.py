@@ -4,31 +4,34 @@
 material sited on a horizontal plane covered with fixed particles (bed friction angle equivalent
 to the macroscopic internal friction angle)."  The paper does not say how the pile was made; the
 laboratory angles it matches were measured on "a wedge-type pile".  Two procedures
-(``pour_procedure``, docs/section4.md); the default, ``"hopper"``, a heap poured from a hopper:
+(``pour_procedure``, docs/section4.md).  The default, ``"wedge"``, the wedge left behind a gate:
 
-1. A hopper (two frictionless walls ``hopper_half_angle`` from the vertical, an outlet
-   ``outlet_diameters`` mean particle sizes wide, closed by a lid) holds ``count`` particles at
-   ``porosity``, filled by REDF.  Its outlet is ``outlet_height`` above a row of fixed discs of the
-   material's disc radius (the rough base): ``outlet_height_factor`` (0.7) times the height of a
-   heap at 35 deg, so that the heap grows up to the outlet and the last grains arrive gently.
-2. Settle in the closed hopper with Cundall damping (a preparation step), open the outlet, and let
-   the particles pour out into a heap, until their rms speed is below ``rest_speed``: without
-   damping by default, or with Cundall's local damping ``pour_damping`` (chi of eq 7; PFC2D's
-   default for quasi-static problems is 0.7, and the paper does not say what it used; the angle
-   depends on it strongly: docs/section4.md).  (A column collapse, tried first, leaves a pile
-   10-20 deg flatter than its repose angle: the grains arrive with the momentum of the collapse.)
-3. Measure the repose angle of both flanks of the heap (the particles below the outlet;
+1. A rectangular box ``wedge_aspect`` times as wide as it is high, on a row of fixed discs of the
+   material's disc radius (the rough base), between a back wall (x = -width, the material's
+   phi_m) and a gate (x = 0), holds the ``count`` particles at ``porosity``, filled by REDF; the
+   base runs on ``base_extent`` box heights past the gate.
+2. Settle in the closed box with Cundall damping (a preparation step), remove the gate, and let
+   the particles run out onto the base until their rms speed is below ``rest_speed``, with
+   Cundall's local damping ``pour_damping`` (chi of eq 7) while they move.  The paper does not say
+   what damping PFC2D used (its default for quasi-static problems is 0.7); the angle depends on it
+   strongly.  The default, chi = 0.33 with 800 particles, is the calibration of docs/section4.md:
+   fitted on glass (phi_m = 26 deg -> 28 deg), it predicts vestolen (phi_m = 28.5 deg -> 33.5 deg).
+3. Measure the angle of the wedge that stays against the back wall: the flank that falls from
+   its crest towards the gate (the grains that ran out lie low on the base, below the fit's range;
    :func:`pydem_edu.measure.repose.repose_angle`).
 
-``"wedge"``, the wedge left behind a gate:
+``"hopper"``, a heap poured from a hopper (the procedure of the first calibration attempts; with
+it no single chi gives both materials their angles, docs/section4.md):
 
-1. A rectangular box ``wedge_aspect`` times as wide as it is high, on the same fixed-disc base,
-   between a back wall (x = -width, the material's phi_m) and a gate (x = 0), holds the
-   ``count`` particles, filled by REDF; the base runs on ``base_extent`` box heights past the gate.
-2. Settle in the closed box as above, remove the gate, and let the particles run out onto the
-   base until they are at rest (damping ``pour_damping`` as above).
-3. Measure the angle of the wedge that stays against the back wall: the flank that falls from
-   its crest towards the gate (the grains that ran out lie low on the base, below the fit's range).
+1. A hopper (two frictionless walls ``hopper_half_angle`` from the vertical, an outlet
+   ``outlet_diameters`` mean particle sizes wide, closed by a lid) holds the ``count`` particles,
+   filled by REDF.  Its outlet is ``outlet_height`` above the fixed-disc base:
+   ``outlet_height_factor`` (0.7) times the height of a heap at 35 deg, so that the heap grows up
+   to the outlet and the last grains arrive gently.
+2. Settle in the closed hopper as above, open the outlet, and let the particles pour out into a
+   heap (damping ``pour_damping`` as above).  (A column collapse, tried first, leaves a pile
+   10-20 deg flatter than its repose angle: the grains arrive with the momentum of the collapse.)
+3. Measure the repose angle of both flanks of the heap (the particles below the outlet).
 
 Contacts: HystereticCR(CRd) + Coulomb with phi_m between all particles, the fixed ones included
 (eq 3: the base has the material's own phi_m), the material of :mod:`pydem_edu.scenarios.chute`.
@@ -58,11 +61,13 @@ from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall
 
-#: the quick version: fewer particles
-QUICK = {"count": 200}
+#: the quick version: half the particles.  Not fewer: a wedge of 200 grains is too small for the
+#: calibration to hold (at chi = 0.33 it stood vestolen at 22.9 deg below glass at 31.0 deg, means
+#: of three packings; docs/section4.md)
+QUICK = {"count": 400}
 
-#: how the pile is made: poured from a hopper, or the wedge left behind a gate (module docstring)
-POUR_PROCEDURES = ("hopper", "wedge")
+#: how the pile is made: the wedge left behind a gate, or poured from a hopper (module docstring)
+POUR_PROCEDURES = ("wedge", "hopper")
 
 #: the paper's calibration (section 4.2): phi_m -> repose angle
 PAPER_REPOSE = {"vestolen": {"phi_m": 28.5, "angle_deg": 33.5}, "glass": {"phi_m": 26.0, "angle_deg": 28.0}}
@@ -79,9 +84,13 @@ class ReposeScenario:
     ``base_extent`` (half-length of the fixed base in heap heights), ``base_disc_factor`` (the
     fixed discs' radius over the material's disc radius: 1 by default; smaller makes a smoother
     base); ``settle_damping``, ``settle_speed``; ``pour_damping`` (Cundall's chi while the heap
-    forms, in [0, 1), 0 by default), ``rest_speed``, ``max_duration``; ``pour_procedure``
-    ("hopper", the default, or "wedge": the module docstring) and, for the wedge, ``wedge_aspect``
-    (the box's width over its height, in [0.5, 10]; the hopper's keys are then unused).
+    forms, in [0, 1); 0.33 by default, the calibrated value), ``rest_speed``, ``max_duration``;
+    ``pour_procedure`` ("wedge", the default, or "hopper": the module docstring) and, for the
+    wedge, ``wedge_aspect`` (the box's width over its height, in [0.5, 10]; the hopper's keys
+    ``outlet_diameters``, ``hopper_half_angle`` and ``outlet_height_factor`` are then unused).
+    The defaults (800 particles, chi = 0.33, the wedge) are the calibrated heap of
+    docs/section4.md; the first attempts' hopper heap is ``pour_procedure="hopper", count=400,
+    pour_damping=0.0``.
     """
 
     kind: ClassVar[str] = "heap"
@@ -91,7 +100,7 @@ class ReposeScenario:
     material: str = "vestolen"
     phi_m: float | None = None
     CRd: float | None = None
-    count: int = 400
+    count: int = 800
     outlet_diameters: float = 5.0
     hopper_half_angle: float = 30.0
     outlet_height_factor: float = 0.7
@@ -103,13 +112,13 @@ class ReposeScenario:
     base_extent: float = 4.0
     base_disc_factor: float = 1.0
     settle_damping: float = 0.7
-    pour_damping: float = 0.0
+    pour_damping: float = 0.33
     settle_speed: float = 0.002
     max_settle_time: float = 0.5
     rest_speed: float = 0.002
     max_duration: float = 4.0
     dt_safety: float = 0.1
-    pour_procedure: str = "hopper"
+    pour_procedure: str = "wedge"
     wedge_aspect: float = 2.0
 
     def __post_init__(self) -> None:
