@@ -131,3 +131,46 @@ def test_a_jam_the_walls_do_not_feel_is_relaxed_before_the_packing_ends() -> Non
     sim, _ = build_pile(load_scenario("heap-vestolen", pour_procedure="hopper", count=400, outlet_height_factor=1.0,
                                       seed=2))
     assert sim.largest_overlap_fraction(walls=False) <= 0.05
+
+
+def test_the_packing_cache_reuses_a_packing_only_for_the_same_inputs_and_code(tmp_path, monkeypatch) -> None:
+    """A cached packing is read back for the same inputs made by the same code; other inputs, or a
+    packing left by other code (another fingerprint), are packed again (pydem_edu/packing/cache.py)."""
+    import pydem_edu.packing.cache as cache
+
+    made = []
+
+    def make():
+        made.append(1)
+        return redf_pack(RECTANGLE, ParticleShape.disc(0.3), ROCK, porosity=0.25, seed=len(made), relax_steps=60)
+
+    first = cache.cached_packing(tmp_path, "box", {"seed": 1}, make)
+    again = cache.cached_packing(tmp_path, "box", {"seed": 1}, make)
+    assert len(made) == 1 and np.array_equal(again.positions, first.positions)
+    cache.cached_packing(tmp_path, "box", {"seed": 2}, make)
+    assert len(made) == 2
+    monkeypatch.setattr(cache, "code_fingerprint", lambda: "other-code")
+    cache.cached_packing(tmp_path, "box", {"seed": 1}, make)
+    assert len(made) == 3 and len(list(tmp_path.glob("box-*.npz"))) == 3
+    cache.cached_packing(None, "box", {"seed": 1}, make)  # no cache: made every time
+    assert len(made) == 4
+
+
+def test_the_code_fingerprint_follows_every_byte_and_name_of_the_sources(tmp_path) -> None:
+    from pydem_edu.packing.cache import code_fingerprint, source_fingerprint
+
+    (tmp_path / "pkg" / "sub").mkdir(parents=True)
+    (tmp_path / "pkg" / "a.py").write_text("x = 1\n")
+    (tmp_path / "pkg" / "sub" / "b.py").write_text("y = 2\n")
+    roots = {"pkg": tmp_path / "pkg"}
+    before = source_fingerprint(roots)
+    assert source_fingerprint(roots) == before
+    (tmp_path / "pkg" / "sub" / "b.py").write_text("y = 3\n")
+    edited = source_fingerprint(roots)
+    assert edited != before
+    (tmp_path / "pkg" / "sub" / "b.py").rename(tmp_path / "pkg" / "sub" / "c.py")
+    assert source_fingerprint(roots) not in (before, edited)
+    renamed = source_fingerprint(roots)
+    (tmp_path / "pkg" / "notes.txt").write_text("not code")
+    assert source_fingerprint(roots) == renamed  # only the .py files count
+    assert len(code_fingerprint()) == 12 and code_fingerprint() == code_fingerprint()

@@ -26,8 +26,6 @@ ones listed).
 from __future__ import annotations
 
 import difflib
-import hashlib
-import json
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -46,6 +44,7 @@ from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.materials import Material
 from pydem_edu.measure.flow import SlopeWindow
+from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
@@ -243,13 +242,12 @@ class AvalancheParameters:
         return (ContactModel(normal(self.CRd), Coulomb(), bond=bond, slip_limit_force=slip),
                 ContactModel(normal(self.CRs), Coulomb(), slip_limit_force=slip))
 
-    def packing_key(self) -> str:
-        """A hash of what the packing depends on (to reuse one packing across models): these
-        parameters and the site's (``site_keys``)."""
+    def packing_inputs(self) -> dict[str, object]:
+        """What the packing depends on (to reuse one packing across models): these parameters and
+        the site's (``site_keys``); :mod:`pydem_edu.packing.cache` adds the code."""
         keys = ("particle_type", "type_c_body", "density", "kn", "ks", "porosity", "dispersity", "particle_scale",
                 "seed")
-        text = json.dumps({**{k: getattr(self, k) for k in keys}, **self.site_keys()}, sort_keys=True)
-        return hashlib.sha1(text.encode()).hexdigest()[:12]
+        return {**{k: getattr(self, k) for k in keys}, **self.site_keys()}
 
     def paper_results(self) -> dict[str, float] | None:
         """The paper's results for this scenario, where it has them (None here)."""
@@ -383,16 +381,10 @@ UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks":
 def pack(scenario: AvalancheParameters, cache_dir: str | Path | None = None, progress=None) -> Packing:
     """The REDF packing of the scenario's release polygon; reused from ``cache_dir`` when it holds one for
     the same key."""
-    path = Path(cache_dir) / f"packing-{scenario.particle_type}-{scenario.packing_key()}.npz" if cache_dir else None
-    if path is not None and path.exists():
-        return Packing.load(path)
-    packing = redf_pack(scenario.release_region(), scenario.shape, scenario.rock, porosity=scenario.porosity,
-                        dispersity=scenario.dispersity, seed=scenario.seed, wall_material=scenario.bed,
-                        progress=progress)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        packing.save(path)
-    return packing
+    return cached_packing(cache_dir, f"packing-{scenario.particle_type}", scenario.packing_inputs(),
+                          lambda: redf_pack(scenario.release_region(), scenario.shape, scenario.rock,
+                                            porosity=scenario.porosity, dispersity=scenario.dispersity,
+                                            seed=scenario.seed, wall_material=scenario.bed, progress=progress))
 
 
 @dataclass

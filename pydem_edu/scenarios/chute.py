@@ -26,8 +26,6 @@ choice, see below).
 from __future__ import annotations
 
 import difflib
-import hashlib
-import json
 import math
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
@@ -42,6 +40,7 @@ from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import NoDamping
 from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
+from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
 from pydem_edu.simulation import Simulation
@@ -311,20 +310,14 @@ _UNITS = {"material": "vestolen or glass", "particle_count": "2-D particles (Tab
 
 # ---------------------------------------------------------------------- building the run
 def pack_chute(scenario: ChuteScenario, cache_dir: str | Path | None = None) -> Packing:
-    """REDF packing of the scenario's triangle, reused from ``cache_dir`` when it holds one with the same inputs."""
+    """REDF packing of the scenario's triangle, reused from ``cache_dir`` when it holds one made by this
+    code from the same inputs (:mod:`pydem_edu.packing.cache`)."""
     keys = ("material", "particle_count", "kn", "ks", "porosity", "dispersity", "particle_scale", "seed", "slope_deg",
             "arc_radius", "gate_distance")
-    key = hashlib.sha1(json.dumps({k: getattr(scenario, k) for k in keys}, sort_keys=True).encode()).hexdigest()[:12]
-    path = Path(cache_dir) / f"chute-{scenario.material}-{key}.npz" if cache_dir else None
-    if path is not None and path.exists():
-        return Packing.load(path)
-    packing = redf_pack(scenario.mass_triangle(), scenario.shape, scenario.particle, porosity=scenario.porosity,
-                        dispersity=scenario.dispersity, count=scenario.count, seed=scenario.seed,
-                        wall_material=scenario.lining)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        packing.save(path)
-    return packing
+    return cached_packing(cache_dir, f"chute-{scenario.material}", {k: getattr(scenario, k) for k in keys},
+                          lambda: redf_pack(scenario.mass_triangle(), scenario.shape, scenario.particle,
+                                            porosity=scenario.porosity, dispersity=scenario.dispersity,
+                                            count=scenario.count, seed=scenario.seed, wall_material=scenario.lining))
 
 
 def build_chute(scenario: ChuteScenario, packing: Packing) -> tuple[Simulation, list[int]]:
