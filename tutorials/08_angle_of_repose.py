@@ -40,9 +40,9 @@
 #
 # The first heap of this tutorial (docs/section4.md) is the one our first calibration attempts used:
 # the particles are poured from a hopper onto a row of fixed particles, without damping (`HOPPER`
-# below: the scenario's default heap is now the calibrated wedge of the last section). At rest, the
-# surface of each column is its highest particle, and a straight line is fitted to each flank
-# between 15 % and 85 % of the heap's height (`pydem_edu.measure.repose`).
+# below: the scenario's default heap is now the calibrated wedge of the section "The laboratory's
+# pile"). At rest, the surface of each column is its highest particle, and a straight line is fitted
+# to each flank between 15 % and 85 % of the heap's height (`pydem_edu.measure.repose`).
 #
 # Quick version: 200 particles in the hopper, one packing per material, four values of φm, and
 # three quick wedges (400 particles) per material. `PYDEM_EDU_FULL=1`: 400 particles in the hopper,
@@ -187,16 +187,16 @@ assert abs(wedge_gap - 5.5) < abs(hopper_gap - 5.5)
 
 # %% [markdown]
 # Measured (2026-12-18, quick version): vestolen 28.9°, 39.6° and 37.0° (mean 35.2°), glass 33.9°,
-# 30.8° and 25.8° (mean 30.2°), 5.0° apart, where the hopper heaps stand 15° apart. A wedge
-# spreads more from packing to packing than the hopper heap (3–6° here): it has one short flank,
-# where the heap has two long ones; one wedge says little, the mean of several says what the
-# procedure gives. The full version's 800-particle wedges, and the 20 per material of
-# docs/results/section4.md, are the calibration's test. The wedge is smaller than 800 particles at
-# your peril: with 200, vestolen stood *below* glass (22.9° against 31.0°, three packings each). Why
-# the wedge and not the hopper? That is not measured here. One reading: in the hopper heap every
-# grain falls from the outlet onto the crest and runs down a flank, where round discs roll far; in
-# the wedge the grains against the back wall hardly move, and the angle is where the mass behind
-# the gate stopped failing.
+# 30.8° and 25.8° (mean 30.2°), 5.0° apart, where the quick hopper heaps stand 17.9° apart. A wedge
+# spreads more from packing to packing than the hopper heap (a standard deviation of 4–6° here), in
+# part because its angle is one short flank's, where the heap's is the mean of two; one wedge says
+# little, the mean of several says what the procedure gives. The full version's 800-particle wedges,
+# and the 20 per material of docs/results/section4.md, are the calibration's test. Do not make the
+# wedge much smaller than the quick one: with 200 particles, vestolen stood *below* glass (22.9° against
+# 31.0°, three packings each). Why the wedge and not the hopper? That is not measured here. One
+# reading: in the hopper heap every grain falls from the outlet onto the crest and runs down a
+# flank, where round discs roll far; in the wedge the grains against the back wall hardly move, and
+# the angle is where the mass behind the gate stopped failing.
 
 # %% [markdown]
 # ## Paper and ours
@@ -207,7 +207,7 @@ assert abs(wedge_gap - 5.5) < abs(hopper_gap - 5.5)
 #   sets the angle.
 # * **Ours, the hopper heap**: the quick heaps above stand at 27.1° (vestolen, φm = 28.5°) and 9.2°
 #   (glass, 26°); the vestolen heap gives 12.2°, 24.8°, 27.1° and 23.1° at φm = 10°, 20°, 28.5° and
-#   45° (one packing each: the fall at 45° is within a single heap's spread). At full size
+#   45° (one packing each). At full size
 #   (docs/section4.md, three packings of 400): 28.3° ± 1.3° and 14.3° ± 0.7°. The full
 #   version's scan (docs/results/tutorials.md) levels off at about 28° from φm = 25° on, and the
 #   calibration reports the paper's 33.5° as not reachable. Pouring with Cundall damping χ = 0.3
