@@ -287,7 +287,7 @@ QUICK_GLASS_HEAPS = {"mean_deg": 9.74, "std_deg": 0.87, "packings": 20}
 #: over 20 packings, seeds 0-19, measured on this code: 33.89, 30.75, 25.83, 32.32, 28.60, 31.10,
 #: 32.67, 26.35, 36.09, 35.47, 25.88, 27.52, 29.73, 31.99, 29.46, 33.43, 27.28, 27.77, 29.50,
 #: 27.92 deg; mean 30.18 deg, standard deviation 3.12 deg (a wedge spreads more than the hopper
-#: heap: its one flank is short).
+#: heap, in part because its angle is one flank's where the heap's is the mean of two).
 QUICK_GLASS_WEDGES = {"mean_deg": 30.18, "std_deg": 3.12, "packings": 20}
 #: Student's t for a two-sided 99.9 % interval with 19 degrees of freedom (scipy.stats.t.ppf(0.9995, 19))
 T_999_19_DOF = 3.883
