@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from matplotlib.path import Path as PolygonPath
@@ -174,3 +176,33 @@ def test_the_code_fingerprint_follows_every_byte_and_name_of_the_sources(tmp_pat
     (tmp_path / "pkg" / "notes.txt").write_text("not code")
     assert source_fingerprint(roots) == renamed  # only the .py files count
     assert len(code_fingerprint()) == 12 and code_fingerprint() == code_fingerprint()
+
+
+def test_every_model_of_a_type_and_seed_gets_the_same_packing(monkeypatch) -> None:
+    """REDF starts from the grains' and walls' friction, so a packing made with a model's own phi_m and
+    delta would differ from model to model, and the one a shared cache keeps would depend on which
+    model packed first (in a sweep, on the order the workers start).  ``pack`` therefore starts every
+    model from PACKING_FRICTION_DEG, and the cache key holds only what is common to the models."""
+    import pydem_edu.scenarios.avalanche as avalanche
+
+    # the premise: the starting friction changes a packing
+    packings = [redf_pack(RECTANGLE, ParticleShape.disc(0.3), dataclasses.replace(ROCK, friction_deg=friction),
+                          porosity=0.25, seed=3, relax_steps=60) for friction in (25.0, 35.0)]
+    assert not np.array_equal(packings[0].positions, packings[1].positions)
+
+    seen = []
+
+    def record(polygon, shape, material, *, wall_material, **kwargs):
+        seen.append((material, wall_material, kwargs["seed"]))
+        return packings[0]
+
+    monkeypatch.setattr(avalanche, "redf_pack", record)
+    names = ("model3", "model9", "model10", "model12", "model15")  # phi_m / delta 25/25, 35/35, 30/25, 35/30, 25/25
+    scenarios = [avalanche.AvalancheScenario.from_preset(name, seed=4) for name in names]
+    for scenario in scenarios:
+        avalanche.pack(scenario)  # no cache: each packs
+    assert len({s.packing_inputs()["seed"] for s in scenarios}) == 1
+    assert all(s.packing_inputs() == scenarios[0].packing_inputs() for s in scenarios)
+    assert all(m == seen[0][0] and w == seen[0][1] and seed == 4 for m, w, seed in seen)
+    assert seen[0][0].friction_deg == seen[0][1].friction_deg == avalanche.PACKING_FRICTION_DEG
+    assert seen[0][0].kn == scenarios[0].kn and seen[0][1].kn == scenarios[0].kn_bed

@@ -102,12 +102,16 @@ class AvalancheParameters:
     one mean disc diameter; ``max_duration`` s after release at most.  Measurements:
     ``flow_time`` t_s, ``window_width``, ``window_height_fraction`` (of H); ``sample_interval``
     (time series) and ``frame_interval`` (snapshots, VTK, animation) in s.
-    Stiffness: 6e8 N/m, four times the default 1.5e8 N/m (docs/paper-notes.md, stiffness).  With CR = 1 the fastest grains
-    reach 85-92 m/s (a little above free fall from the box, by collisions at the front); a grain
-    hitting the bed or another grain at such a speed sinks into it by v_n sqrt(rho pi / K_n),
-    whatever its size: about one radius at 1.5e8 N/m, where the quick models 6, 8, 8b and 9 ended
-    with grains interpenetrating by more than 1.5 radii.  Four times stiffer halves those overlaps
-    for twice the steps; rigid grains should not depend on it (set kn = 1.5e8 to see).
+    Stiffness: 3e8 N/m for the particles and the bed (so 1.5e8 N/m per contact under eq 1), twice
+    the default 1.5e8 N/m, chosen between two measured Table 2 ensembles, 3e8 and 6e8 N/m, which
+    fit the paper about equally, for its longer time step (docs/section3.md, "The stiffness"; the
+    paper's own value is unusable: docs/paper-notes.md, stiffness).  With CR = 1 the fastest
+    grains reach 80-120 m/s (above free fall from the box, about 85 m/s, by collisions at the
+    front); a grain hitting the bed or another grain at such a speed sinks into it by
+    v_n sqrt(rho pi / K_n), whatever its size: about one radius at 1.5e8 N/m, where the quick
+    models 6, 8, 8b and 9 ended with grains interpenetrating by more than 1.5 radii; at 3e8 N/m
+    the largest overlaps of the paper-scale runs are 0.3-1.1 radii.  Set kn = ks = kn_bed =
+    ks_bed = 6e8 for stiffer grains (overlaps 1/sqrt(2) as deep, sqrt(2) times the time steps).
     ``max_overlap_fraction``: the run stops with an error past this overlap / smaller radius, 1.5
     by default: the bed is one-sided (solid ground), so no disc passes through it; the largest
     overlap seen is recorded in metrics.json.
@@ -134,10 +138,10 @@ class AvalancheParameters:
     normal_law: str = "hysteretic_cr"
     slip_limit_force: str = "elastic"
     density: float = 3283.0
-    kn: float = 6.0e8
-    ks: float = 6.0e8
-    kn_bed: float = 6.0e8
-    ks_bed: float = 6.0e8
+    kn: float = 3.0e8
+    ks: float = 3.0e8
+    kn_bed: float = 3.0e8
+    ks_bed: float = 3.0e8
     porosity: float = 0.18
     dispersity: float = 0.3
     particle_scale: float = 1.0
@@ -243,11 +247,13 @@ class AvalancheParameters:
                 ContactModel(normal(self.CRs), Coulomb(), slip_limit_force=slip))
 
     def packing_inputs(self) -> dict[str, object]:
-        """What the packing depends on (to reuse one packing across models): these parameters and
-        the site's (``site_keys``); :mod:`pydem_edu.packing.cache` adds the code."""
-        keys = ("particle_type", "type_c_body", "density", "kn", "ks", "porosity", "dispersity", "particle_scale",
-                "seed")
-        return {**{k: getattr(self, k) for k in keys}, **self.site_keys()}
+        """What the packing depends on (to reuse one packing across models): these parameters, the
+        friction REDF starts from (``PACKING_FRICTION_DEG``, the same for every model) and the site's
+        (``site_keys``); :mod:`pydem_edu.packing.cache` adds the code."""
+        keys = ("particle_type", "type_c_body", "density", "kn", "ks", "kn_bed", "ks_bed", "porosity", "dispersity",
+                "particle_scale", "seed")
+        return {**{k: getattr(self, k) for k in keys}, "packing_friction_deg": PACKING_FRICTION_DEG,
+                **self.site_keys()}
 
     def paper_results(self) -> dict[str, float] | None:
         """The paper's results for this scenario, where it has them (None here)."""
@@ -378,13 +384,24 @@ UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks":
 
 
 # ---------------------------------------------------------------------- building the run
+#: The friction angle [deg] REDF starts from, for the grains and the box walls alike, in every model:
+#: the models of one particle type and seed share one packing (the paper: the way the box is filled
+#: has little influence), so the packing must not depend on a model's phi_m or delta.  25 deg is
+#: models 1-3's phi_m = delta.  (REDF lowers the friction as the pressure rises; docs/section3.md,
+#: item 2.)  Settling after packing, and the run, use the model's own angles.
+PACKING_FRICTION_DEG = 25.0
+
+
 def pack(scenario: AvalancheParameters, cache_dir: str | Path | None = None, progress=None) -> Packing:
     """The REDF packing of the scenario's release polygon; reused from ``cache_dir`` when it holds one for
-    the same key."""
+    the same key.  The grains and walls start from ``PACKING_FRICTION_DEG``, whatever the model's
+    phi_m and delta, so every model of one particle type and seed gets the same packing."""
+    rock = replace(scenario.rock, friction_deg=PACKING_FRICTION_DEG)
+    box = replace(scenario.bed, friction_deg=PACKING_FRICTION_DEG)
     return cached_packing(cache_dir, f"packing-{scenario.particle_type}", scenario.packing_inputs(),
-                          lambda: redf_pack(scenario.release_region(), scenario.shape, scenario.rock,
+                          lambda: redf_pack(scenario.release_region(), scenario.shape, rock,
                                             porosity=scenario.porosity, dispersity=scenario.dispersity,
-                                            seed=scenario.seed, wall_material=scenario.bed, progress=progress))
+                                            seed=scenario.seed, wall_material=box, progress=progress))
 
 
 @dataclass
