@@ -27,7 +27,7 @@
 # * say what limits the time step, what happens above the limit, and why the engine takes a tenth of
 #   it;
 # * explain why Table 1's particle stiffness, 1.5e3 N/m, cannot be used, and why the section 3
-#   avalanche uses 6e8 N/m;
+#   avalanche uses 3e8 N/m, a value chosen by measuring its fit to Table 2;
 # * fill the release box by REDF and test the paper's claim that gravity does not change the packing;
 # * measure what Table 2 reports, as the project defines it: the gap rules, L, F, G, σ, Lf, Tf of
 #   the deposit and N_d, V_m, ζ in the window; and explain why a front measured by the gap rule
@@ -36,9 +36,9 @@
 # **Prerequisites**: tutorials 1 (the normal laws, eqs 8–10, and one impact) and 2 (discs and
 # clumps). Physics: a spring's energy, Coulomb friction, the period of a mass on a spring.
 #
-# **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 while another engineer's
-# jobs shared it: upper bounds): quick version 6 s, the exercises included; full version 56 s (the release box
-# packed at the paper's size, 1769 C particles, takes 48 s of it).
+# **Time** (wall time on the project's 2-core VM, measured on 2026-12-19 while another engineer's
+# two-worker sweep shared it: upper bounds): quick version 8 s, the exercises included; full version
+# 87 s (the release box packed at the paper's size, 1769 C particles, takes 73 s of it).
 #
 # Tutorials 4–6 run avalanches and set their numbers beside Table 2's. This one takes apart what they
 # rest on, one piece per section, each measured: the tangential contact (eqs 5–6) and the pair rules
@@ -46,7 +46,7 @@
 # stiffness it prints that cannot be right; the REDF packing of the release box; and the
 # measurements of section 3.1 and Table 2, with the rules the project had to choose where the paper
 # leaves them open (docs/paper-notes.md, measurements). Every number quoted below was printed by the
-# cells above it, in the quick version, on 2026-12-15; the full version's are marked as such.
+# cells above it, in the quick version, on 2026-12-19; the full version's are marked as such.
 #
 # `QUICK = True` (the default) packs the quick version's box (particles three times the paper's
 # size, as `pydem-edu table2 --quick` does) and uses fewer points in the sweeps; `PYDEM_EDU_FULL=1`
@@ -181,7 +181,7 @@ print(f"eq 1, two grains of k_n = {k:.2g} N/m:  K_n = {float(series_stiffness(k,
 print(f"eq 1, Table 1 as printed, grain on grain: K_n = {float(series_stiffness(1.5e3, 1.5e3)):.4g} N/m; "
       f"grain on the bed (k_ns = 1.5e8): K_n = {float(series_stiffness(1.5e3, 1.5e8)):.6g} N/m")
 print(f"eq 2, Table 1 as printed, grain on the bed (k_ss = 1.5e3): K_s = {float(series_stiffness(1.5e3, 1.5e3)):.4g} N/m")
-print(f"eq 1, the section 3 avalanche (6e8 N/m everywhere): K_n = {float(series_stiffness(6e8, 6e8)):.3g} N/m")
+print(f"eq 1, the section 3 avalanche (3e8 N/m everywhere): K_n = {float(series_stiffness(3e8, 3e8)):.3g} N/m")
 print(f"eq 3, phi_mi = 25 deg against delta = 30 deg: phi = "
       f"{math.degrees(math.atan(float(combined_friction(tan25, tan30)))):.1f} deg")
 
@@ -201,7 +201,7 @@ for ratio in RATIOS:
 
 # %% [markdown]
 # Two grains of 1.5e8 N/m meet with K_n = 7.5e7 N/m, half of either; the section 3 avalanche's
-# 6e8 N/m gives 3e8 N/m. The softer spring sets the contact: on a bed a hundred times stiffer than
+# 3e8 N/m gives 1.5e8 N/m. The softer spring sets the contact: on a bed a hundred times stiffer than
 # the grain the disc rests 61.31 µm deep, m g/k of its own spring, and on one a hundred times softer
 # 6.13 mm, m g/k_bed of the bed's. That is why Table 1's set cannot be rescued by its stiff bed:
 # the grain's printed k_n = 1.5e3 N/m against the bed's 1.5e8 N/m gives K_n = 1499.99 N/m, the
@@ -341,14 +341,14 @@ small_radius = min(r for *_, r in largest.discs) * 1.3
 minimum = {cr: timestep.minimum_stiffness(heavy, small_radius, 9.81, 0.05, cr) for cr in (1.0, 0.2)}
 print(f"largest C particle {heavy:.0f} kg, smaller disc {small_radius:.4f} m: smallest workable kn "
       f"{minimum[1.0]:.3g} N/m (CR = 1), {minimum[0.2]:.3g} N/m (CR = 0.2, resting on the secant of eq 9)")
-KN_MEASURED = (1.5e7, 1.5e8, 6e8) if QUICK else (1.5e7, 6e7, 1.5e8, 6e8, 2.4e9)
+KN_MEASURED = (1.5e7, 1.5e8, 3e8) if QUICK else (1.5e7, 6e7, 1.5e8, 3e8, 6e8, 2.4e9)
 hits = {kn: normal_impact(LinearElastic(), speed=10.0, kn=kn) for kn in KN_MEASURED}
 for kn, hit in hits.items():
     print(f"kn = {kn:.2g} N/m: an A disc hitting the bed at 10 m/s sinks {hit.max_overlap / 0.3:.4f} radii "
           f"(10 sqrt(rho pi / K_n) = {10.0 * math.sqrt(3283.0 * math.pi / (kn / 2)):.4f}); at 90 m/s: "
           f"{90.0 * math.sqrt(3283.0 * math.pi / (kn / 2)):.2f} radii")
 steps_per_second = {}
-for kn in (1.5e3, 1.5e5, 1.5e7, 1.5e8, 6e8, 1.5e10):
+for kn in (1.5e3, 1.5e5, 1.5e7, 1.5e8, 3e8, 1.5e10):
     material = Material(density=3283.0, kn=kn, ks=kn)
     probe = Simulation([Disc(0.3, material, position=(0.0, 0.3))], [Segment((-2.0, 0.0), (2.0, 0.0), material)],
                        max_self_weight_overlap=1e6)  # the check switched off, to read dt
@@ -368,12 +368,29 @@ print("time steps per simulated second (an A disc on the bed, dt_safety = 0.1): 
 # stiffness is 3.29e6 N/m with CR = 1, and 1.64e7 N/m with CR = 0.2, because a grain that comes to
 # rest on the secant of eq 9 sinks 1/CR times deeper. Impacts decide. A grain hitting the bed at
 # speed v sinks v√(ρπ/K_n) radii, whatever its size (measured at 10 m/s: 0.3710, 0.1173 and
-# 0.0587 radii at 1.5e7, 1.5e8 and 6e8 N/m, the formula's 0.3708, 0.1173, 0.0586). The fastest
-# grains of the paper-scale runs with CR = 1 reach 85–92 m/s (docs/section3.md, item 8); at 90 m/s
-# that is 3.34 radii at 1.5e7 N/m, 1.06 at the engine's default 1.5e8 N/m (where some quick models
-# ended with grains interpenetrating) and 0.53 at 6e8 N/m, the avalanche's choice. The price is
-# the time step, which shrinks as 1/√k_n: 2.46e3 steps per simulated second at 1.5e8 N/m, 4.92e3 at
-# 6e8 N/m, 7.78 at Table 1's value (if it could run).
+# 0.0830 radii at 1.5e7, 1.5e8 and 3e8 N/m, the formula's 0.3708, 0.1173, 0.0829). The fastest
+# grains of the paper-scale runs with CR = 1 reach 80–120 m/s (docs/section3.md, item 8); at 90 m/s
+# that is 3.34 radii at 1.5e7 N/m, 1.06 at the engine's default 1.5e8 N/m and 0.75 at 3e8 N/m, the
+# avalanche's choice. At 1.5e8 N/m some quick models ended with grains interpenetrating, and 2 of
+# 6 paper-scale runs of C particles stopped with two of them overlapping by 1.5 radii, the limit
+# at which a run stops with an error (docs/section3.md, "The stiffness").
+#
+# Beyond what the impacts need, the stiffness is a parameter we choose: the paper's printed value
+# is unusable, and it gives no other. We chose it by measurement. Table 2's 16 models were run on
+# five packings each at 6e8 N/m (docs/results/table2_stiffness/ensemble_6e8.md) and at 3e8 N/m
+# (docs/results/table2_ensemble.md, run on 2026-12-18 and 19), and the two fit the paper about
+# equally: L within 10 % of the paper's in 13 of the 16 models (6e8: 12), F within 2° in 13 (12),
+# G within 10 % in all 16 at both; the rms relative error over the 16 models is 7.7 % (6e8: 8.8 %)
+# for L, 6.8 % (7.4 %) for F, 2.6 % (2.6 %) for G, 3.6 % (2.8 %) for V_m and 7.8 % (5.8 %) for
+# T_f. Where they part is at the 10 % line: models 12 and 15 are within it at 3e8 N/m and not at
+# 6e8, model 8b the other way. Neither decides the paper's "L rises with φm = δ" (1.69 ± 3.5 m/deg
+# at 3e8 N/m, 4.4 ± 2.9 at 6e8; tutorial 5). 3e8 N/m stays the avalanche's value because it fits
+# as well as 6e8 N/m and its time step is √2 longer; it is a choice made by measurement, not
+# derived. The price is deeper overlaps: the largest overlap of each of the 80 paper-scale runs at
+# 3e8 N/m is 0.33–1.07 of the smaller radius (median 0.62), of the 16 quick models 0.45–1.09,
+# below the 1.5 at which a run stops. The other price is the time
+# step, which shrinks as 1/√k_n: 2.46e3 steps per simulated second at 1.5e8 N/m, 3.48e3 at
+# 3e8 N/m, 7.78 at Table 1's value (if it could run).
 
 # %%
 kn_line = np.logspace(3, 10.3, 200)
@@ -387,7 +404,7 @@ left.loglog(list(hits), [h.max_overlap / 0.3 for h in hits.values()], "o", color
 for level, text in ((0.05, "pre-flight limit 0.05"), (1.5, "avalanche's max_overlap_fraction 1.5")):
     left.axhline(level, color="0.5", lw=0.8, ls=":")
     left.text(2e3, level * 1.15, text, fontsize=7, color="0.4")
-for kn, text in ((1.5e3, "Table 1"), (minimum[0.2], "smallest workable"), (1.5e8, "engine"), (6e8, "avalanche")):
+for kn, text in ((1.5e3, "Table 1"), (minimum[0.2], "smallest workable"), (1.5e8, "engine"), (3e8, "avalanche")):
     left.axvline(kn, color="0.7", lw=0.8)
     left.text(kn * 1.1, 3e-4, text, rotation=90, fontsize=7, color="0.3")
 left.set_ylim(1e-4, 300)
@@ -443,18 +460,19 @@ print(f"under gravity, in the box, for {prepared.settle_time:.2f} s: the particl
 # %% [markdown]
 # The quick box holds 182 C particles (three times the paper's size) at 24 % porosity: a box only
 # about six particles thick cannot be packed to 18 % at a low pressure, which is why the quick
-# scenario asks for less (docs/section3.md, item 10). REDF took 516 stages (51 600 steps, about 1 s)
-# and ended at 27.2 kPa, under its 30 kPa limit. The friction did the work early: it was halved
-# each time the walls felt the limit and was zero from stage 26 on, at 0.768 of the full size; the
-# rest of the growth, from there to 1, was frictionless and slow. Under gravity, in 6.00 s of
-# damped settling (the scenario's longest), the particles moved 0.300 mean disc diameters on
-# average (median 0.152, largest 2.23): the grains near the box's downslope corner slid down into
-# it (the figure's colours). At 24 % the paper's sentence does not hold. In the paper's own box at
-# 18 % it does: the full version packed 1769 C particles (47.7 s, ending at 283 kPa, above the
-# limit: REDF stops after 30 relaxations at full size when the pressure will not fall, the sign of
-# a porosity at the edge of what two-disc particles reach) and gravity moved them by 0.022
-# diameters on average (median 0.013; the largest, 1.16, in the box's sharp downslope corner) in
-# 1.35 s of settling.
+# scenario asks for less (docs/section3.md, item 10). REDF took 533 stages (53 300 steps, 1.5 s)
+# and ended at 14.7 kPa, under its 15 kPa limit (1e-4 × k_n/2: it follows the stiffness). The
+# friction did the work early: it was halved each time the walls felt the limit and was zero from
+# stage 26 on, at 0.768 of the full size; the rest of the growth, from there to 1, was frictionless
+# and slow. Under gravity, in 3.39 s of damped settling, the particles moved 0.289 mean disc
+# diameters on average (median 0.204, largest 1.36): the grains near the box's downslope corner
+# slid down into it (the figure's colours). At 24 % the paper's sentence does not hold. In the
+# paper's own box at 18 % it does: the full version packed 1769 C particles (72.6 s, ending at
+# 145.6 kPa, above the limit: REDF stops after 30 relaxations at full size when the pressure will
+# not fall, the sign of a porosity at the edge of what two-disc particles reach) and gravity moved
+# them by 0.094 diameters on average (median 0.083; the most, up to 1.87, in the box's sharp
+# downslope corner) in 1.95 s of settling. (At 6e8 N/m, on 2026-12-15, the full version measured
+# 0.022 diameters: four times less, but at either stiffness a small fraction of a diameter.)
 
 # %%
 figure, (left, right) = plt.subplots(1, 2, figsize=(13, 4.6), layout="constrained", width_ratios=(1.1, 1))
@@ -548,13 +566,14 @@ centre_end = np.average(end.position[inside], axis=0, weights=end.mass[inside])
 
 # %% [markdown]
 # The corner is H = 29.05 m above the flat. At t_s = 2.7 s the window holds N_d = 21 pairs moving at
-# V_m = 10.37 m/s, with ζ = 3.71 contacts per particle in the footnote's reading, 1.86 in the
+# V_m = 10.41 m/s, with ζ = 3.76 contacts per particle in the footnote's reading, 1.88 in the
 # text's: a dense flow (the paper's C-type models 3, 13: ζ = 2.4–2.6). The mass is at rest after
-# 8.5 s: X_rear = −5.5 m (on the arc), X_front = 24.8 m, so L = 56.3 m and F = 27.3°; the centre
-# of mass travelled along G = 35.0°, steeper than F as in every row of Table 2 (the front runs
-# further than the centre); σ = 7.36 m, Lf = 30.3 m, Tf = 4.16 m, and every particle lies in the
+# 8.7 s: X_rear = −4.8 m (at the foot of the slope, just above the arc), X_front = 31.9 m (a grain
+# ahead of the mass, within 40 diameters of it), so L = 63.4 m and F = 24.6°; the centre
+# of mass travelled along G = 34.8°, steeper than F as in every row of Table 2 (the front runs
+# further than the centre); σ = 7.74 m, Lf = 36.7 m, Tf = 3.63 m, and every particle lies in the
 # deposit. The window's three curves show why t_s matters: N_d and ζ rise and fall as the mass
-# passes through it within 3 s, while V_m keeps rising.
+# passes through it within 4 s, while V_m keeps rising.
 
 # %%
 times = np.array([s["time"] for s in samples])
@@ -675,18 +694,26 @@ print(f"figure: {OUT / '03_front_jumps.png'}")
 #   packing (§2 [7]); the 40-diameter front "in most cases corresponds to the distance below which
 #   99% of the particles are located" (§3.1 [10]).
 # * **Ours**: the printed stiffness is refused by the scenario (its largest particle would sink
-#   110 radii) and by the engine (an A disc, 40.5 radii); we use 6e8 N/m in the section 3 avalanche,
-#   where a 90 m/s impact sinks 0.53 radii, and the engine's default 1.5e8 N/m elsewhere. In the
-#   paper's box at 18 % (full version) gravity moves the packed particles by 0.022 diameters on
-#   average; in the quick box at 24 %, by 0.300. In the small avalanche above every particle lies
-#   behind X_front; in the synthetic example one grain moves X_front by 44 m and then by 24 m.
+#   110 radii) and by the engine (an A disc, 40.5 radii); we use 3e8 N/m in the section 3 avalanche
+#   (K_n = 1.5e8 N/m), where a 90 m/s impact sinks 0.75 radii and the largest overlaps of the
+#   paper-scale runs are 0.33–1.07 of the smaller radius, and the engine's default 1.5e8 N/m
+#   elsewhere. 3e8 N/m is chosen by measurement, not derived: the two stiffnesses run on all of
+#   Table 2 (3e8 and 6e8 N/m) fit the paper about equally (L within 10 % in 13 of 16 models against
+#   12, F within 2° in 13 against 12), and 3e8 N/m has the √2 longer time step. In the paper's
+#   box at 18 % (full version) gravity moves the packed particles by 0.094 diameters on average; in
+#   the quick box at 24 %, by 0.289. In the small avalanche above every particle lies behind
+#   X_front; in the synthetic example one grain moves X_front by 44 m and then by 24 m.
 # * **Status**: the stiffness is a misprint we cannot recover (we do not know PFC2D's value, only
-#   that this one cannot be it); the microstructure claim holds at the paper's porosity, not at the
-#   quick version's; the 99 % claim holds in our small avalanche, but the rule behind it makes L
-#   jump.
+#   that this one cannot be it); ours is a chosen parameter, so where 3e8 and 6e8 N/m disagree
+#   (whether models 8b, 12 and 15 fall within 10 % of the paper's L: tutorials 5 and 6) the
+#   agreement with the paper is partly chosen, not predicted; the microstructure claim holds at the
+#   paper's porosity, not at the quick version's; the 99 % claim holds in our small avalanche, but
+#   the rule behind it makes L jump.
 # * **Why**: overlaps of tens of radii are not contacts between rigid grains, and impacts at flow
-#   speeds, not the weight, set the stiffness a flow needs; a dense packing has no room to rearrange
-#   under gravity, a loose one has; a threshold on a gap is a step function of the positions.
+#   speeds, not the weight, set the stiffness a flow needs; above that, the paper leaves the
+#   stiffness open, and between 3e8 and 6e8 N/m it moves the means of L by about their scatter
+#   or less; a dense packing has no room to rearrange under gravity, a loose one has; a threshold
+#   on a gap is a step function of the positions.
 # * **Test it**: Exercise 2 (the smallest stiffness each model accepts); the full version (the
 #   paper's box); Exercise 4 (how little it takes to move the front).
 
@@ -755,7 +782,7 @@ assert accepted(1.01 * needed) and not accepted(0.99 * needed)
 
 # %%
 SAFETY = 0.1
-GRAINS = ((0.3, 1.5e8), (0.003, 1e6), (3.0, 6e8))  # (radius [m], k_n [N/m]): a rock, a glass bead, a boulder
+GRAINS = ((0.3, 1.5e8), (0.003, 1e6), (3.0, 3e8))  # (radius [m], k_n [N/m]): a rock, a glass bead, a boulder
 predicted_steps = math.pi * math.sqrt(3.0) / (2.0 * SAFETY)
 for radius, kn in GRAINS:
     for on_bed in (True, False):

@@ -39,7 +39,7 @@
 # Models 1, 2 and 3 of Table 2 differ only in the particles' shape: A discs, B clumps (two discs
 # 1.2 R apart), C pairs of unequal discs; φm = δ = 25°, CR = 1 everywhere. The paper finds that
 # the runout falls from A to C (L = 1196, 1123, 842 m; our means over five packings at paper
-# scale: 1464 ± 136, 1049 ± 66 and 893 ± 62 m, mean ± standard deviation,
+# scale: 1434 ± 56, 1077 ± 90 and 884 ± 31 m, mean ± standard deviation,
 # docs/results/table2_ensemble.md), and its Figure 5 shows *when* friction does its work: the
 # three frictional work rates grow alike, peak as the mass reaches the flat, and then fall off
 # fastest for C, whose pairs cannot roll and pack into a compact deposit, while the discs roll on
@@ -136,24 +136,26 @@ else:
 # says little about the mass behind it.
 #
 # At paper scale the order is the paper's. Table 2's ensemble (docs/results/table2_ensemble.md:
-# five packings per model, run on 2026-12-15 after the engine corrections and the start-up fix)
-# gives, as mean ± standard deviation over the packings, L = 1464 ± 136, 1049 ± 66 and 893 ± 62 m
-# for A, B and C (paper 1196, 1123, 842) and G = 26.1 ± 0.29°, 30.6 ± 0.25° and 33.1 ± 0.12°
-# (paper 25.7°, 29.2°, 31.9°); docs/section3.md tests the order on these means. The single runs
-# of 2026-12-14 behind the full version's figure in docs/results/tutorials.md, before those
-# corrections, gave L = 1281, 1147 and 804 m: each within 1.5 standard deviations of today's
-# mean, which is what one realization is worth. In those runs the total frictional work was about
-# the same for the three shapes (8.7, 7.4 and 8.7 GJ per metre of thickness): with CR = 1 friction
-# is the only sink, so it takes nearly all of the potential energy the mass loses.
+# five packings per model, run on 2026-12-18/19 at 3e8 N/m, after the engine corrections and the
+# start-up fix) gives, as mean ± standard deviation over the packings, L = 1434 ± 56, 1077 ± 90 and
+# 884 ± 31 m for A, B and C (paper 1196, 1123, 842) and G = 26.2 ± 0.13°, 30.5 ± 0.33° and
+# 33.1 ± 0.072° (paper 25.7°, 29.2°, 31.9°); docs/section3.md tests the order on these means. The
+# single runs of 2026-12-14 behind the full version's figure in docs/results/tutorials.md, at
+# 6e8 N/m and before those corrections, gave L = 1281, 1147 and 804 m: each within 1.5 standard
+# deviations of the means of the 6e8 N/m ensemble (1464 ± 136, 1049 ± 66, 893 ± 62 m;
+# docs/results/table2_stiffness/ensemble_6e8.md), which is what one realization is worth, and
+# 2.7, 0.8 and 2.6 standard deviations from today's. In those runs the total frictional work was
+# about the same for the three shapes (8.7, 7.4 and 8.7 GJ per metre of thickness): with CR = 1
+# friction is the only sink, so it takes nearly all of the potential energy the mass loses.
 # What shape changes is *when*: in those runs the three rates grow alike, peak as the mass reaches
 # the flat (about 15 s in ours, 10–12 s in the paper), and then fall off fastest for C, whose pairs
 # pack and stop, while the discs roll on and dissipate slowly for another 20 s: the paper's
 # Figure 5. The window's velocity profile shows the paper's Figure 4: the pairs flow as a dense
 # layer about 3 m thick at a near-constant 47 m/s, the discs as a dilute, 30 m thick cloud (the
-# runs of 2026-12-14). The ensemble's window gives V_m = 44 ± 1.3, 45.4 ± 0.91 and
-# 46.6 ± 0.23 m/s for A, B and C (paper about 47 m/s for all three) and a coordination number
-# ζ = 0 ± 0, 0.0536 ± 0.04 and 0.34 ± 0.33 (paper 0.2, 0.2 and 2.4): the denser the flow, the more
-# contacts, as in the paper, but ten times fewer of them.
+# runs of 2026-12-14). The ensemble's window gives V_m = 43.9 ± 0.75, 44.7 ± 0.47 and
+# 46.5 ± 0.18 m/s for A, B and C (paper about 47 m/s for all three) and a coordination number
+# ζ = 0 ± 0, 0.0653 ± 0.027 and 0.581 ± 0.4 (paper 0.2, 0.2 and 2.4): the denser the flow, the more
+# contacts, as in the paper, but three to four times fewer of them.
 #
 # Reading the full version's deposit panel: the x axis starts at the foot of the arc (x = 0, where
 # the horizontal plane begins), but the L in the legend is Table 2's runout, measured from the
@@ -226,19 +228,21 @@ else:
 # * **Ours**: in the small avalanche above the centre of mass ends at 28.9, 19.0 and 12.0 m for
 #   A, B and C (A and B at the 30 s limit, the discs still rolling), and over three packings every
 #   disc run carries its centre further than every pair run (Exercise 3). At paper scale
-#   (docs/results/table2_ensemble.md, five packings per model, mean ± sd): L = 1464 ± 136,
-#   1049 ± 66, 893 ± 62 m; G = 26.1 ± 0.29°, 30.6 ± 0.25°, 33.1 ± 0.12°; V_m = 44 ± 1.3,
-#   45.4 ± 0.91, 46.6 ± 0.23 m/s; ζ = 0 ± 0, 0.0536 ± 0.04, 0.34 ± 0.33.
+#   (docs/results/table2_ensemble.md, five packings per model at 3e8 N/m, mean ± sd): L = 1434 ± 56,
+#   1077 ± 90, 884 ± 31 m; G = 26.2 ± 0.13°, 30.5 ± 0.33°, 33.1 ± 0.072°; V_m = 43.9 ± 0.75,
+#   44.7 ± 0.47, 46.5 ± 0.18 m/s; ζ = 0 ± 0, 0.0653 ± 0.027, 0.581 ± 0.4.
 # * **Status**: the §3.5 statement on shape, L3 < L2 < L1 and G1 < G2 < G3, **holds** on the
 #   means, each step resolved beyond two standard errors (docs/results/table2_ensemble.md,
 #   statement (b); docs/section3.md, "Where it stands"). G is within 10 % of the paper's for all
-#   three, L for B and C; the discs' L is 22 % beyond the paper's (model 1 is one of the ensemble's
-#   four misses). The denser flow of C holds in its order (ζ rises from A to C), not in its size:
-#   our ζ is about ten times lower.
-# * **Why** (docs/section3.md lists the candidates, none measured yet): the discs run out in a
-#   dilute, saltating flow with CR = 1, where any damping PFC2D applied without saying so would act
-#   most; our stiffness (6e8 N/m, the paper's cannot be used: tutorial 3); PFC2D's contact
-#   detection; for ζ, the window's definition and how contacts are counted in it.
+#   three, L for B and C; the discs' L is 20 % beyond the paper's (model 1 is one of the ensemble's
+#   three misses, with models 8b and 10). The denser flow of C holds in its order (ζ rises from A to
+#   C), not in its size: our ζ is three to four times lower.
+# * **Why** (docs/section3.md lists the candidates): the discs run out in a dilute, saltating flow
+#   with CR = 1, where any damping PFC2D applied without saying so would act most; PFC2D's contact
+#   detection; for ζ, the window's definition and how contacts are counted in it. Not, for the
+#   discs, our stiffness: it is a parameter we chose (3e8 N/m, of two measured values that fit
+#   Table 2 about equally, for its longer time step; the paper's cannot be used: tutorial 3), and at 6e8 N/m model 1 missed as
+#   far (1464 ± 136 m, 22 % beyond; docs/results/table2_stiffness/ensemble_6e8.md).
 # * **Test it**: the unstated damping. Run the quick avalanche of A and of C with a little of it,
 #   `small_avalanche(n_rows=4, n_columns=12, particle_type="A", CRd=1.0, CRs=1.0,
 #   damping=CundallLocalDamping(0.03))` (import `CundallLocalDamping` from `pydem_edu`; tutorial 7),

@@ -151,34 +151,37 @@ else:
 # `seed=` values to `small_avalanche` (or run `pydem-edu sweep` over `seed`) and look at the spread,
 # or run the full version, whose models 3-9 at paper scale are in docs/results/table2.md.
 #
-# At paper scale two of the paper's findings come out and one is not decided. The numbers are
-# the means ± standard deviations of Table 2's ensemble (docs/results/table2_ensemble.md: five
-# packings per model, run on 2026-12-15 after the engine corrections and the start-up fix;
-# docs/section3.md tests the statements on them); the single runs of 2026-12-14 behind the full
-# version's figures in docs/results/tutorials.md, before those corrections, are in brackets.
+# At paper scale two of the paper's three findings come out; the rise of L is not resolved, at
+# either stiffness we measured. The numbers are the means ± standard deviations of Table 2's ensemble
+# (docs/results/table2_ensemble.md: five packings per model, run on 2026-12-18/19 at 3e8 N/m, after
+# the engine corrections and the start-up fix; docs/section3.md tests the statements on them); the
+# single runs of 2026-12-14 behind the full version's figures in docs/results/tutorials.md, at
+# 6e8 N/m and before those corrections, are in brackets.
 #
-# - V_m falls with friction, from 46.6 ± 0.23 m/s at 25° to 41.9 ± 0.5 m/s at 28° and
-#   42.3 ± 0.88 m/s at 29°, and then stays level (42.7 ± 1, 42 ± 0.66 and 42.6 ± 0.45 m/s at 30°,
-#   32.5° and 35°; paper 47.5 falling to 43) [46.8 to 42.2 m/s at 29°, then 42.3]; G rises
-#   slightly, from 33.1 ± 0.12° to 34.8 ± 0.16° (paper 31.9° to 34.8°) [33.2° to 34.7°], a slope of
-#   0.12 ± 0.02 degree per degree of friction, half the paper's 0.24 ± 0.04.
+# - V_m falls with friction, from 46.5 ± 0.18 m/s at 25° through 45.5 ± 0.22 and 43.8 ± 0.66 m/s
+#   to 41.3 ± 0.85 m/s at 28°, and then stays level (42.2 ± 0.56, 42.3 ± 0.73, 42.0 ± 1.4 and
+#   43.1 ± 0.96 m/s at 29°, 30°, 32.5° and 35°; paper 47.5 falling to 43) [46.8 to 42.2 m/s at 29°,
+#   then 42.3]; G rises slightly, from 33.1 ± 0.072° at 25° to 34.9 ± 0.24° at 32.5° and
+#   34.9 ± 0.13° at 35° (paper 31.9° to 34.8°) [33.2° to 34.7°], a slope of 0.15 ± 0.02 degree per
+#   degree of friction, 0.6 of the paper's 0.24 ± 0.04.
 # - The basal friction δ sets the flow, φm hardly does: with δ = 25° (models 3, 10 and 11, φm = 25°,
-#   30° and 35°) V_m = 46.6 ± 0.23, 46.8 ± 0.14 and 46.8 ± 0.055 m/s and G = 33.1° in all three;
-#   with φm = 35° and δ = 30° (model 12) V_m = 42.2 ± 0.52 m/s and G = 34.3 ± 0.18°, close to model 8
-#   (φm = δ = 30°: 42.7 ± 1 m/s, 34.5 ± 0.082°), as the paper finds. In the runs of 2026-12-14 the
-#   pairs slid at δ = 25° (models 3 and 11) as one dense plug about 3 m thick and left the same
-#   thick deposit; at δ = 30° and 35° (models 12 and 9) the flow was 20 m thick and sheared, from
-#   15–20 m/s at the bed to 55–60 m/s at its top, as in the paper's Figure 6b, and the deposit
-#   began higher, on the arc.
-# - L and F do not follow a smooth curve, and the ensemble cannot say whether L rises: L = 893 ± 62,
-#   860 ± 63, 891 ± 74, 957 ± 32, 943 ± 18, 893 ± 14, 941 ± 43 and 918 ± 83 m from 25° to 35° (paper
-#   842 to 988 and back to 870), a least-squares slope of 4.4 ± 2.9 m per degree: not resolved
-#   (the paper's own eight values give 4.6 ± 5.7, not resolved either). [The single runs jumped by
-#   up to 100 m between neighbouring angles: 843 m at 28°, between 938 m at 27° and 947 m at 29°.]
-#   The front is a few grains thrown ahead, and one realization of it scatters by tens of metres.
-#   σ rises as the paper's does, from 62.1 ± 5.7 m at 25° to 98.2 ± 8.3 m at 35° (paper 58.9 to
-#   92.9). Our coordination number ζ falls from 0.34 ± 0.33 at 25° to 0.017 ± 0.0096 at 35°, about
-#   ten times below the paper's 2.4 to 0.1 [0.02–0.16].
+#   30° and 35°) V_m = 46.5 ± 0.18, 46.4 ± 0.4 and 46.6 ± 0.23 m/s and G = 33.1° in all three;
+#   with φm = 35° and δ = 30° (model 12) V_m = 42.7 ± 1.3 m/s and G = 34.3 ± 0.37°, close to
+#   model 8 (φm = δ = 30°: 42.3 ± 0.73 m/s, 34.5 ± 0.15°), as the paper finds. In the runs of
+#   2026-12-14 the pairs slid at δ = 25° (models 3 and 11) as one dense plug about 3 m thick and
+#   left the same thick deposit; at δ = 30° and 35° (models 12 and 9) the flow was 20 m thick and
+#   sheared, from 15–20 m/s at the bed to 55–60 m/s at its top, as in the paper's Figure 6b, and
+#   the deposit began higher, on the arc.
+# - L does not resolve a rise with friction: L = 884 ± 31, 849 ± 65, 935 ± 91, 920 ± 85,
+#   915 ± 64, 939 ± 57, 881 ± 77 and 906 ± 74 m from 25° to 35° (paper 842 to 988 and back to
+#   870), a least-squares slope of 1.7 ± 3.5 m per degree over the 40 runs: not resolved (the
+#   paper's own eight values give 4.6 ± 5.7, not resolved either). At 6e8 N/m the same ensemble
+#   gave 4.4 ± 2.9 m per degree, not resolved (docs/results/table2_stiffness/ensemble_6e8.md).
+#   [The single runs jumped by up to 100 m between neighbouring angles: 843 m at 28°, between 938 m at 27° and 947 m at 29°.] The
+#   front is a few grains thrown ahead, and one realization of it scatters by tens of metres. σ
+#   rises as the paper's does, from 62.6 ± 3.3 m at 25° to 97.4 ± 6.4 m at 35° (paper 58.9 to
+#   92.9). Our coordination number ζ falls from 0.581 ± 0.4 at 25° to 0.0689 ± 0.037 at 35°, one
+#   and a half to four times below the paper's 2.4 to 0.1 [0.02–0.16].
 #
 # In the full version's flows figure (`05_friction_flows.png`), as in tutorial 4, the L of the
 # legend is measured from the box's upslope corner (x = −383.2 m), while the x axis starts at the
@@ -246,24 +249,28 @@ else:
 # * **Ours**: in the small avalanche above G = 25.5°, 27.7°, 27.5° and 25.3° at 20°, 25°, 30° and 35°
 #   and the front falls from 31.6 m at 25° to 25.0 m at 35°; over three packings (Exercise 2) the mean G rises by
 #   3.53° from 20° to 35°, against a standard error of 2.11°. At paper scale
-#   (docs/results/table2_ensemble.md, five packings, mean ± sd): G = 33.1 ± 0.12° at 25° to
-#   34.8 ± 0.16° at 35°; V_m = 46.6 ± 0.23 m/s at 25°, 41.9–42.7 m/s from 28° on; σ = 62.1 ± 5.7 m to
-#   98.2 ± 8.3 m; L between 860 ± 63 and 957 ± 32 m with no trend; models 10 and 11 (δ = 25°) like
-#   model 3, model 12 (δ = 30°) like model 8.
+#   (docs/results/table2_ensemble.md, five packings at 3e8 N/m, mean ± sd): G = 33.1 ± 0.072° at
+#   25° to 34.9 ± 0.13° at 35°; V_m = 46.5 ± 0.18 m/s at 25°, 41.3–43.1 m/s from 28° on;
+#   σ = 62.6 ± 3.3 m to 97.4 ± 6.4 m; L between 849 ± 65 m (26°) and 939 ± 57 m (30°), with no
+#   resolved trend (1.7 ± 3.5 m/deg); models 10 and 11 (δ = 25°) like model 3,
+#   model 12 (δ = 30°) like model 8.
 # * **Status** (docs/results/table2_ensemble.md, statement (a); docs/section3.md, "Where it
-#   stands"): G rises with φm = δ: **holds** (0.12 ± 0.02 °/deg, half the paper's 0.24 ± 0.04);
-#   V_m falls until about 28° and then levels off: **holds**; L rises with friction: **not decided**
-#   (4.4 ± 2.9 m/deg, and the paper's own values give 4.6 ± 5.7); δ, not φm, sets the flow:
-#   **holds** on V_m and G (model 12's L, 893 ± 18 m, is 13 % short of the paper's 1029 m); ζ falls,
-#   but about ten times below the paper's. In the small avalanche the rise of G is not resolved
-#   with three packings (3.53° against a standard error of 2.11°: below the two standard errors the
-#   ensemble asks for).
-# * **Why**: for the half slope of G and the low ζ, docs/section3.md lists candidates, none
-#   measured yet: the stiffness (6e8 N/m; the paper's value is not usable), PFC2D's contact detection
-#   and any damping it applied, the window's definition of ζ. For L, the paper's values are single
-#   realizations, and ours scatter by 14–83 m (one sd) from one packing to the next: differences of
-#   10 % between its models are within one realization's scatter. The small avalanche has 30 pairs
-#   in three layers: a thin flow, with little room for the velocity gradient that friction builds.
+#   stands"): G rises with φm = δ: **holds** (0.15 ± 0.02 °/deg, 0.6 of the paper's 0.24 ± 0.04);
+#   V_m falls until about 28° and then levels off: **holds**; L rises with friction: **not
+#   decided** (1.7 ± 3.5 m/deg at 3e8 N/m, 4.4 ± 2.9 at 6e8; the paper's own values give
+#   4.6 ± 5.7, which would not decide it either); δ, not φm, sets the flow: **holds** on V_m and G
+#   (model 12's L, 932 ± 96 m, is 9 % short of the paper's 1029 m, within 10 %); ζ falls, but one
+#   and a half to four times below the paper's. In the small avalanche the rise of G is
+#   not resolved with three packings (3.53° against a standard error of 2.11°: below the two
+#   standard errors the ensemble asks for).
+# * **Why**: for the half slope of G and the low ζ, docs/section3.md lists candidates. The
+#   stiffness is not it: 3e8 N/m and 6e8 N/m give about the same slope of G (0.147 ± 0.017 and
+#   0.123 ± 0.016 °/deg) and a low ζ at both (docs/results/table2_stiffness/ensemble_6e8.md); PFC2D's
+#   contact detection, any damping it applied and the window's definition of ζ are not measured
+#   yet. For L, the paper's values are single realizations, and ours scatter by 31–96 m (one sd)
+#   from one packing to the next: differences of 10 % between its models are within one
+#   realization's scatter. The small avalanche has 30 pairs in three layers: a thin flow, with
+#   little room for the velocity gradient that friction builds.
 # * **Test it**: Exercise 2 with more packings, `SEEDS = tuple(range(1, 9))` (a second or two per
 #   run): does the rise of G in the small avalanche come out beyond two standard errors, as it does
 #   at paper scale?

@@ -113,13 +113,13 @@ else:
 # gives CRd energetic impacts to act on.
 #
 # At paper scale the paper's restitution results come out, on the means of Table 2's ensemble
-# (docs/results/table2_ensemble.md: five packings per model, run on 2026-12-15; mean ± standard
-# deviation): L = 893 ± 62, 705 ± 13, 823 ± 54 and 599 ± 17 m for models 3, 13, 14 and 15 (paper
-# 842, 714, 791, 538); G = 33.1 ± 0.12°, 33.1 ± 0.015°, 38 ± 0.12° and 42.7 ± 0.13° (paper 31.9°,
-# 31.9°, 38°, 42.6°); V_m = 46.6 ± 0.23, 46.1 ± 0.66, 39.7 ± 0.63 and 35.1 ± 1.5 m/s (paper 47.5,
-# 47.2, 38.8, 33.3). A low CRd alone (model 13) leaves the centre of mass where model 3 puts it and
-# shortens the front; a low CRs (model 14) slows the grains at the bed and stops the centre higher;
-# both (model 15) give the shortest, most compact deposit.
+# (docs/results/table2_ensemble.md: five packings per model, run on 2026-12-18/19 at 3e8 N/m;
+# mean ± standard deviation): L = 884 ± 31, 713 ± 21, 834 ± 43 and 561 ± 39 m for models 3, 13, 14
+# and 15 (paper 842, 714, 791, 538); G = 33.1 ± 0.072°, 33.1 ± 0.016°, 38 ± 0.11° and 42.5 ± 0.19°
+# (paper 31.9°, 31.9°, 38°, 42.6°); V_m = 46.5 ± 0.18, 46 ± 0.34, 40.1 ± 0.58 and 36 ± 1.5 m/s
+# (paper 47.5, 47.2, 38.8, 33.3). A low CRd alone (model 13) leaves the centre of mass where
+# model 3 puts it and shortens the front; a low CRs (model 14) slows the grains at the bed and
+# stops the centre higher; both (model 15) give the shortest, most compact deposit.
 #
 # It was not always so, and why is a lesson in what a paper leaves unsaid. The single runs of
 # 2026-12-14 behind the full version's figure in docs/results/tutorials.md gave four deposits on
@@ -198,20 +198,29 @@ else:
 #   velocity gradient within the flow is high enough".
 # * **Ours**: in the small avalanche above the centre of the mass stops at 14.2, 9.2, 7.3 and
 #   7.3 m for models 3, 13, 14 and 15, and friction takes 6.78–7.44 MJ in every case against at most
-#   0.60 MJ in the normal impacts. At paper scale (docs/results/table2_ensemble.md, five packings,
-#   mean ± sd): L = 893 ± 62, 705 ± 13, 823 ± 54, 599 ± 17 m; G = 33.1 ± 0.12°, 33.1 ± 0.015°,
-#   38 ± 0.12°, 42.7 ± 0.13°; V_m = 46.6 ± 0.23, 46.1 ± 0.66, 39.7 ± 0.63, 35.1 ± 1.5 m/s.
+#   0.60 MJ in the normal impacts. At paper scale (docs/results/table2_ensemble.md, five packings
+#   at 3e8 N/m, mean ± sd): L = 884 ± 31, 713 ± 21, 834 ± 43, 561 ± 39 m; G = 33.1 ± 0.072°,
+#   33.1 ± 0.016°, 38 ± 0.11°, 42.5 ± 0.19°; V_m = 46.5 ± 0.18, 46 ± 0.34, 40.1 ± 0.58,
+#   36 ± 1.5 m/s.
 # * **Status** (docs/results/table2_ensemble.md, statements (c) and (d); docs/section3.md, "Where it
-#   stands"): CRd matters only when CRs < 1, L15 < L13 < L14: **holds**, with effect sizes near the
-#   paper's (G14 − G13 = 4.88 ± 0.055°, paper 6.1°; V_m14 / V_m3 = 0.851 ± 0.0063, paper 0.817;
-#   L15 / L14 = 0.727 ± 0.024, paper 0.681). CRs = 0.2 shortens the flow more than raising δ does:
-#   **holds** against δ = 28–35°, **not decided** against 26° and 27° (L = 860 ± 63 and
-#   891 ± 74 m, within the spread of model 14's 823 ± 54 m). In the small avalanche CRd adds nothing
-#   once CRs = 0.2 (models 14 and 15 stop together): there the paper's CRd effect **does not hold**.
+#   stands"): CRd matters only when CRs < 1, L15 < L13 < L14: **holds**, with one of the three
+#   effect sizes within two standard errors of the paper's (± standard error: L15 / L14 =
+#   0.672 ± 0.026, paper 0.681) and two short of it (G14 − G13 = 4.90 ± 0.05°, paper 6.1°;
+#   V_m14 / V_m3 = 0.862 ± 0.006, paper 0.817: our model 14 slows less). CRs = 0.2 shortens the
+#   flow more than raising δ does: **holds** against δ = 27–30°, **not decided** against 26°,
+#   32.5° and 35° (L14 = 835 ± 19 m against L4 = 849 ± 29, L8b = 881 ± 34 and L9 = 906 ± 33 m,
+#   ± standard error); at 6e8 N/m it was not decided against 26° and 27°
+#   (docs/results/table2_stiffness/ensemble_6e8.md). In the small
+#   avalanche CRd adds nothing once CRs = 0.2 (models 14 and 15 stop together): there the paper's
+#   CRd effect **does not hold**.
 # * **Why**: at paper scale the agreement rests on a reading the paper does not state, the elastic
 #   force K_n U_n in the slip test of eq 6 (above; docs/paper-notes.md); with the other reading the
-#   runs of 2026-12-14 lost the effect of CRs. The small avalanche uses the other reading, and its
-#   flow is three pairs thick, with little velocity gradient for CRd to act on.
+#   runs of 2026-12-14 lost the effect of CRs. It rests little on the stiffness we chose (3e8 N/m;
+#   tutorial 3): at 6e8 N/m model 15 ran 599 ± 17 m, 11 % beyond the paper's 538 m (at 3e8 N/m
+#   561 ± 39 m, 4 %), and L15 < L13 < L14 held there too, with L15 / L14 = 0.727 ± 0.024
+#   (docs/results/table2_stiffness/ensemble_6e8.md). The small avalanche
+#   uses the other reading, and its flow is three pairs thick, with little velocity gradient for
+#   CRd to act on.
 # * **Test it**: the reading. In Exercise 3, add `slip_limit_force="elastic"` to the two
 #   `ContactModel(...)` (a few seconds): does the pair with CRs = 0.2 still slide like a block, and
 #   with CRs = 1? Then in the small avalanche: give `small_avalanche` the contact models
