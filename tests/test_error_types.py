@@ -149,3 +149,21 @@ def test_a_huge_particle_scale_is_refused_by_name_not_by_an_overflow(cls):
         pytest.skip("no particle_scale")
     with pytest.raises(InputError, match="particle_scale"):
         replace(_default(cls), particle_scale=1.031369840764815e154)
+
+
+@pytest.mark.parametrize("cls", [AvalancheScenario, ProfileScenario], ids=lambda cls: cls.__name__)
+@pytest.mark.parametrize("name", ["kn", "kn_bed"])
+@pytest.mark.parametrize("value", [2.2250738585072014e-308, 5e-324])
+def test_a_stiffness_near_zero_is_refused_by_the_preflight_not_by_a_division(cls, name, value):
+    """The example hypothesis found: kn = 2.2250738585072014e-308 made eq 1's k_i k_j / (k_i + k_j)
+    underflow to 0 in the scenario's self-weight check (a ZeroDivisionError); it is too soft, and is
+    refused as such, with the stiffness named."""
+    with pytest.raises(PreflightError, match=f"{name} = .*too soft") as error:
+        replace(_default(cls), **{name: value})
+    assert "nan" not in str(error.value)
+
+
+@pytest.mark.parametrize("value", [1e308, 1.7976931348623157e308])
+def test_a_huge_stiffness_passes_the_self_weight_check(value):
+    """k_i k_j overflows for such a k; the self-weight check must still see a stiff grain."""
+    assert replace(_default(AvalancheScenario), kn=value, kn_bed=value).kn == value

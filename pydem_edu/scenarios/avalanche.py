@@ -33,7 +33,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from contact_laws.base import series_stiffness
 from contact_laws.bond import Bond
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
@@ -203,16 +202,19 @@ class AvalancheParameters:
         mass = self.density * math.pi * sum(r * r for _, _, r in base.discs) * largest * largest  # sum of disc areas
         radius = min(r for _, _, r in base.discs) * largest
         rest = min(self.CRd, self.CRs) if self.normal_law == "hysteretic_cr" else 1.0
-        softest = min(series_stiffness(self.kn, self.kn), series_stiffness(self.kn, self.kn_bed))
-        overlap = mass * 9.81 / (rest * float(softest))
+        # eq 1 as 1 / (1/k_i + 1/k_j) here: k_i k_j / (k_i + k_j) underflows to 0 for a tiny k and
+        # overflows for a huge one, and this check must refuse the one and pass the other
+        softest = min(1.0 / (1.0 / self.kn + 1.0 / self.kn), 1.0 / (1.0 / self.kn + 1.0 / self.kn_bed))
+        overlap = mass * 9.81 / (rest * softest) if softest > 0.0 else math.inf
         limit = 0.05
         secant = f" on the secant of eq 9 (CR = {rest:g})" if rest < 1.0 else ""
         if overlap > limit * radius:
             needed = timestep.minimum_stiffness(mass, radius, 9.81, limit, rest)
+            sink = (f"{overlap:.4g} m = {overlap / radius:.3g} radii" if math.isfinite(overlap)
+                    else "without bound (more metres than a float holds)")
             raise PreflightError(
                 f"kn = {self.kn:g} N/m, kn_bed = {self.kn_bed:g} N/m: too soft for rigid grains; the largest "
-                f"particle ({mass:.4g} kg) would sink {overlap:.4g} m = {overlap / radius:.3g} radii into its support "
-                f"under its own weight{secant} (allowed: "
+                f"particle ({mass:.4g} kg) would sink {sink} into its support under its own weight{secant} (allowed: "
                 f"{limit:g} radii).  The smallest workable stiffness is kn = kn_bed = {needed:.3g} N/m; the printed "
                 "Table 1 value 1.5e3 N/m is unusable (docs/paper-notes.md, stiffness)")
 
