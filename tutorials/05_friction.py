@@ -263,8 +263,8 @@ else:
 #   and a half to four times below the paper's. In the small avalanche the rise of G is
 #   not resolved with three packings (3.53° against a standard error of 2.11°: below the two
 #   standard errors the ensemble asks for).
-# * **Why**: for the half slope of G and the low ζ, docs/section3.md lists candidates. The
-#   stiffness is not it: 3e8 N/m and 6e8 N/m give about the same slope of G (0.147 ± 0.017 and
+# * **Why**: for the shallow slope of G (0.6 of the paper's) and the low ζ, docs/section3.md lists
+#   candidates. The stiffness is not it: 3e8 N/m and 6e8 N/m give about the same slope of G (0.147 ± 0.017 and
 #   0.123 ± 0.016 °/deg) and a low ζ at both (docs/results/table2_stiffness/ensemble_6e8.md); PFC2D's
 #   contact detection, any damping it applied and the window's definition of ζ are not measured
 #   yet. For L, the paper's values are single realizations, and ours scatter by 31–96 m (one sd)
