@@ -203,7 +203,8 @@ class AvalancheParameters:
         radius = min(r for _, _, r in base.discs) * largest
         rest = min(self.CRd, self.CRs) if self.normal_law == "hysteretic_cr" else 1.0
         # eq 1 as 1 / (1/k_i + 1/k_j) here: k_i k_j / (k_i + k_j) underflows to 0 for a tiny k and
-        # overflows for a huge one, and this check must refuse the one and pass the other
+        # overflows for a huge one, and this check must refuse the one and pass the other.  The
+        # engine's contact_laws.base.series_stiffness stays as it is: its last bits feed every run.
         softest = min(1.0 / (1.0 / self.kn + 1.0 / self.kn), 1.0 / (1.0 / self.kn + 1.0 / self.kn_bed))
         overlap = mass * 9.81 / (rest * softest) if softest > 0.0 else math.inf
         limit = 0.05
