@@ -83,6 +83,20 @@ class EnergyLedger:
         self.strain_normal = strain_normal
         self.strain_shear = strain_shear
 
+    def book_step(self, bodies: BodyArrays, velocity_before: np.ndarray, omega_before: np.ndarray,
+                  velocities_at_half_step: bool, potential: float, strain_normal: float,
+                  strain_shear: float) -> tuple[np.ndarray, np.ndarray]:
+        """The stored terms after a step (:meth:`book_state`) at the velocities of the step's time: for a
+        scheme that stores half-step velocities (leapfrog), the mean of those before and after the step.
+        Returns the velocities and angular velocities used."""
+        if velocities_at_half_step:
+            velocity = 0.5 * (velocity_before + bodies.velocity)
+            omega = 0.5 * (omega_before + bodies.angular_velocity)
+        else:
+            velocity, omega = bodies.velocity, bodies.angular_velocity
+        self.book_state(bodies, velocity, omega, potential, strain_normal, strain_shear)
+        return velocity, omega
+
     def book_damping(self, dt: float, damping_force: np.ndarray, damping_moment: np.ndarray, velocity: np.ndarray,
                      omega: np.ndarray) -> None:
         """The work of the damping forces over one step of ``dt`` [s] at the mid-step velocities."""

@@ -18,62 +18,28 @@ from __future__ import annotations
 import math
 import time as wallclock
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from contact_laws.base import stale_twin_reason
 from contact_laws.coulomb import Coulomb
 from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
-from pydem_edu import compiled_steps, timestep
+from pydem_edu import kernels, preparation, timestep
 from pydem_edu.bodies.base import Body
-from pydem_edu.contacts import compiled as _compiled  # Numba, a required dependency
-from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
-from pydem_edu.damping import CundallLocalDamping, Damping, NoDamping
+from pydem_edu.damping import Damping, NoDamping
 from pydem_edu.energy import EnergyLedger
 from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.integrators import Integrator, Leapfrog
 from pydem_edu.progress import ProgressBar
 from pydem_edu.recorders import Recorder
-from pydem_edu.stages import BondStage, DiscPairContacts, DiscWallContacts
+from pydem_edu.stages import BondStage, DiscPairContacts, DiscPositions, DiscWallContacts, Gravity, compiled_loop
+from pydem_edu.stages.contacts_in_force import ContactArrays, contacts_in_force
 from pydem_edu.state import BodyArrays, BondArrays, assemble
 from pydem_edu.validation import require_in_range, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
 
-
-@dataclass
-class ContactArrays:
-    """The contacts in force at the last step (one row per contact).
-
-    body_a, body_b : body rows (body_b = -1 for a wall contact); wall : wall row or -1;
-    disc_a, disc_b : disc rows (disc_b = -1 for a wall); overlap [m]; normal_force,
-    shear_force [N]; normal (n, 2) unit vector from b (or the wall) to a; point (n, 2) [m].
-    """
-
-    body_a: np.ndarray
-    body_b: np.ndarray
-    wall: np.ndarray
-    disc_a: np.ndarray
-    disc_b: np.ndarray
-    overlap: np.ndarray
-    normal_force: np.ndarray
-    shear_force: np.ndarray
-    normal: np.ndarray
-    point: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.overlap.shape[0])
-
-    @property
-    def pairs(self) -> np.ndarray:
-        """(n, 2) body rows of each contact (-1 for a wall)."""
-        return np.column_stack([self.body_a, self.body_b])
-
-    @property
-    def is_wall(self) -> np.ndarray:
-        return self.wall >= 0
+__all__ = ["ContactArrays", "Simulation"]
 
 
 class Simulation:
@@ -165,13 +131,14 @@ class Simulation:
         self.max_self_weight_overlap = require_positive("max_self_weight_overlap", max_self_weight_overlap)
         dt_safety = require_in_range("dt_safety", dt_safety, 0.0, 1.0, low_inclusive=False)
         self.recorders = list(recorders)
-        self.kernel = self._choose_kernel(kernel)
-        self.threads = self._check_threads(threads)
+        self.kernel, self._law_codes = kernels.choose_kernel(
+            kernel, self.walls, {"particle_model": self.particle_model, "wall_model": self.wall_model})
+        self.threads = kernels.check_threads(threads, self.kernel)
 
         self.bodies, self.discs, bonds, bond_laws = assemble(bodies)
         self._bond_stage = BondStage(bonds, [law or self.particle_model.bond for law in bond_laws], self.track_energy)
         self._wall_arrays = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
-        self._has_offsets = bool(np.any(self.discs.offset != 0.0))
+        self._positions = DiscPositions(self.bodies, self.discs)
         self._disc_fixed = self.bodies.fixed[self.discs.body]
         self.skin = (
             1.0 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
@@ -198,13 +165,13 @@ class Simulation:
         self.preflight_report.dt = self.dt
         timestep.check(self.preflight_report, self.dt, self.max_self_weight_overlap)
 
-        self._one_disc_per_body = len(self.discs) == len(self.bodies) and bool(
-            np.all(self.discs.body == np.arange(len(self.bodies))))
-        self._gravity_on_mobile = self.gravity[None, :] * (~self.bodies.fixed)[:, None]
+        self._gravity = Gravity(self.gravity, self.bodies)
         positions = self._disc_positions()
         self._bond_stage.set_rest_lengths(positions, self.discs, self.bodies)
         self._rebuild(positions)
-        self._check_initial_overlaps(initial_overlap_tolerance)
+        x, y = self._positions.coordinates(self.bodies, self.discs)
+        timestep.check_initial_overlaps((self._pairs, self._wall_contacts), x, y, self._wall_arrays,
+                                        initial_overlap_tolerance)
 
     def _clock(self) -> tuple[int, float]:
         """(step, time [s]): what an error raised by a stage names (a method, so a Simulation pickles)."""
@@ -253,31 +220,7 @@ class Simulation:
     @property
     def contacts(self) -> ContactArrays:
         """Contacts in force at the last force evaluation (particle pairs, then wall contacts)."""
-        parts = []
-        for contact_set, is_wall in ((self._pairs, False), (self._wall_contacts, True)):
-            last = contact_set.last
-            if not last:
-                continue
-            disc_a, second = contact_set.contact_discs(len(self.discs), self._wall_arrays.n_surfaces)
-            parts.append(
-                dict(
-                    body_a=self.discs.body[disc_a],
-                    body_b=np.full(len(disc_a), -1) if is_wall else self.discs.body[second],
-                    wall=last["wall"] if is_wall else np.full(len(disc_a), -1),
-                    disc_a=disc_a,
-                    disc_b=np.full(len(disc_a), -1) if is_wall else second,
-                    overlap=last["overlap"],
-                    normal_force=last["normal_force"],
-                    shear_force=last["shear_force"],
-                    normal=np.column_stack([last["normal_x"], last["normal_y"]]),
-                    point=np.column_stack([last["point_x"], last["point_y"]]),
-                )
-            )
-        if not parts:
-            empty = np.zeros(0)
-            ints = np.zeros(0, dtype=np.int64)
-            return ContactArrays(ints, ints, ints, ints, ints, empty, empty, empty, np.zeros((0, 2)), np.zeros((0, 2)))
-        return ContactArrays(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
+        return contacts_in_force(self._pairs, self._wall_contacts, self.discs, self._wall_arrays.n_surfaces)
 
     @property
     def disc_positions(self) -> np.ndarray:
@@ -293,7 +236,7 @@ class Simulation:
 
         In the common configuration (compiled kernel, Leapfrog, no or Cundall damping, no bonds:
         :meth:`_compiled_loop_applies`) the steps run in compiled chunks
-        (:mod:`pydem_edu.compiled_steps`) that end at a Verlet-list rebuild or a recorder's step;
+        (:mod:`pydem_edu.stages.compiled_loop`) that end at a Verlet-list rebuild or a recorder's step;
         otherwise one Python step at a time (:meth:`_python_step`).  Both give the same trajectory.
         """
         remaining = int(steps)
@@ -306,79 +249,13 @@ class Simulation:
             chunk = remaining
             for recorder in self.recorders:
                 chunk = min(chunk, recorder.every - self.step_count % recorder.every)
-            remaining -= self._compiled_chunk(chunk)
+            remaining -= compiled_loop.run_chunk(self, chunk)
             for recorder in self.recorders:
                 if self.step_count % recorder.every == 0:
                     recorder(self)
 
     def _compiled_loop_applies(self) -> bool:
-        return (self.kernel == "compiled" and type(self.integrator) is Leapfrog and not len(self.bonds)
-                and type(self.damping) in (NoDamping, CundallLocalDamping))
-
-    def _compiled_chunk(self, max_steps: int) -> int:
-        """Up to ``max_steps`` steps in one compiled call, rebuilding the Verlet list as needed; returns the steps done."""
-        done_total = 0
-        while done_total < max_steps:
-            if not self._neighbours.is_built_for(len(self.discs)):
-                self._rebuild(self._disc_positions())
-            done, status = self._run_compiled_steps(max_steps - done_total)
-            done_total += done
-            if status == compiled_steps.REBUILD:
-                self._rebuild(self._disc_positions())
-            elif status == compiled_steps.NOT_FINITE:
-                timestep.check_finite(self.bodies, self.step_count, self.time)  # raises, naming the body
-            elif status != compiled_steps.DONE:
-                raise AssertionError(f"compiled steps returned status {status}")  # overlaps raise inside
-        return done_total
-
-    def _run_compiled_steps(self, max_steps: int) -> tuple[int, int]:
-        b, d, w = self.bodies, self.discs, self._wall_arrays
-        pairs, walls = self._pairs, self._wall_contacts
-
-        e = self.energy
-        ledger = np.array([e.dissipated_normal, e.dissipated_friction, e.dissipated_damping])
-        stored = np.array([*pairs.stored, *walls.stored], dtype=float)
-        chi = self.damping.chi if isinstance(self.damping, CundallLocalDamping) else 0.0
-        direct = self._one_disc_per_body and not self._has_offsets
-        if self.threads > 1:
-            import numba
-
-            numba.set_num_threads(self.threads)
-        (done, status, pair_history, wall_history, pair_last, wall_last, potential, velocity_before,
-         omega_before) = compiled_steps.leapfrog_steps(
-            max_steps, self.dt, self._increment_dt,
-            b.position, b.velocity, b.angle, b.angular_velocity, b.mass, b.inverse_mass, b.inverse_inertia,
-            self._gravity_on_mobile, ~b.fixed, self.gravity, d.body, d.offset, direct, self._has_offsets,
-            self._neighbours.reference, 0.5 * self.skin, chi, self.track_energy, self.max_overlap_fraction,
-            pairs.compiled_arrays(), pairs.history.values, pairs.rows_in_force(),
-            pairs.law_parameters(self._law_codes["particle_model"]),
-            (*walls.compiled_arrays(), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
-            walls.rows_in_force(), walls.law_parameters(self._law_codes["wall_model"]),
-            (w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner),
-            ledger, stored, self.threads > 1)
-        for status_set, stage, last in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last),
-                                        (compiled_steps.OVERLAP_WALLS, walls, wall_last)):
-            if status == status_set:
-                self._count_steps(done)  # the steps done before the one that failed, as the Python step counts them
-                rows, overlap, n_x, n_y = last[:4]
-                stage.overlap_error(ContactGeometry(rows, overlap, n_x, n_y, wall=last[8] if len(last) > 8 else None))
-        if done == 0:
-            return 0, status
-        pairs.history.values, walls.history.values = pair_history, wall_history
-        for stage, last in ((pairs, pair_last), (walls, wall_last)):
-            rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y = last[:8]
-            stage.record_in_force(rows, overlap, normal_force, shear_force, n_x, n_y, point_x, point_y,
-                             last[8] if len(last) > 8 else None)
-        self._count_steps(done)
-        self.integrator.steps += done
-        self.integrator.force_evaluations += done
-        self._increment_dt = self.dt
-        if self.track_energy:
-            e.dissipated_normal, e.dissipated_friction, e.dissipated_damping = (float(v) for v in ledger)
-            pairs.stored, walls.stored = (float(stored[0]), float(stored[1])), (float(stored[2]), float(stored[3]))
-            self._potential = float(potential)
-            self._book_state_energy(velocity_before, omega_before)
-        return done, status
+        return compiled_loop.applies(self)
 
     def _count_steps(self, done: int) -> None:
         """The clock and the step count after ``done`` compiled steps (time summed as one step at a time)."""
@@ -453,21 +330,8 @@ class Simulation:
 
     def remove_walls(self, indices: Sequence[int]) -> None:
         """Delete walls (e.g. the box around a settled mass); their contacts vanish, the contacts
-        with the other walls go on with their history."""
-        drop = {int(i) for i in indices}
-        for i in drop:
-            if not 0 <= i < len(self.walls):
-                raise IndexError(f"wall index {i} out of range: the simulation has {len(self.walls)} walls")
-        kept = [k for k in range(len(self.walls)) if k not in drop]
-        new_index = np.full(len(self.walls), -1, dtype=np.int64)
-        new_index[kept] = np.arange(len(kept))
-        tan_friction = self._wall_arrays.tan_friction[kept]  # keeps a set_friction override
-        self.walls = [self.walls[k] for k in kept]
-        self._wall_arrays = WallArrays.from_walls(self.walls, smallest_linked_arc=float(self.discs.radius.max()))
-        self._wall_arrays.tan_friction = tan_friction
-        self._carry_wall_contacts(new_index)
-        self._rebuild(self._disc_positions())
-        self._restart_integrator()
+        with the other walls go on with their history (:func:`pydem_edu.preparation.remove_walls`)."""
+        preparation.remove_walls(self, indices)
 
     def _carry_wall_contacts(self, new_index: np.ndarray) -> None:
         self._wall_contacts.rekey_for_new_walls(new_index, self._wall_arrays, self.energy)
@@ -481,56 +345,15 @@ class Simulation:
             self._increment_dt = 0.0
 
     def scale_bodies(self, factor: float) -> None:
-        """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion).
-
-        Disc radii and offsets are multiplied by ``factor``, masses by factor^2 and moments of
-        inertia by factor^4 (same density, unit thickness); positions, angles and velocities are
-        kept, so contacts overlap more (factor > 1) and push the bodies apart on the next steps.
-        Bond rest overlaps and widths scale with the discs.  The time step is kept; it is
-        checked again against the new stability limit (a larger body only raises the limit).
-        """
-        factor = require_positive("factor", factor)
-        b, d = self.bodies, self.discs
-        d.radius *= factor
-        d.offset *= factor
-        b.mass *= factor**2
-        b.inertia *= factor**4
-        b.inverse_mass = np.where(b.fixed, 0.0, 1.0 / b.mass)
-        b.inverse_inertia = np.where(b.fixed, 0.0, 1.0 / b.inertia)
-        b.reach *= factor
-        self.bonds.rest_overlap *= factor
-        self.bonds.radius *= factor
-        report = self._analyse_timestep()
-        report.dt = self.dt
-        timestep.check(report, self.dt, self.max_self_weight_overlap)
-        self.preflight_report = report
-        largest = float(self.discs.radius.max())
-        walls = self._wall_arrays
-        if any(np.any(kind.array_too_tight(walls, rows, largest) != kind.array_too_tight(walls, rows, largest / factor))
-               for kind, rows in walls.kinds(np.arange(len(walls)))):
-            # a wall is too tight for the new largest disc and was not for the old (an arc): links may change
-            walls = WallArrays.from_walls(self.walls, smallest_linked_arc=largest)
-            if not np.array_equal(walls.surface, self._wall_arrays.surface):
-                walls.tan_friction = self._wall_arrays.tan_friction
-                self._wall_arrays = walls
-                self._carry_wall_contacts(np.arange(len(self.walls)))
-        self._rebuild(self._disc_positions())
-        self._restart_integrator()
+        """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion):
+        radii and offsets x factor, masses x factor^2, inertias x factor^4, the time step kept and
+        checked again (:func:`pydem_edu.preparation.scale_bodies`)."""
+        preparation.scale_bodies(self, factor)
 
     def set_friction(self, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
-        """Override the friction angles [deg] of every disc (phi_m) and/or every wall (delta).
-
-        REDF lowers the friction while it packs; a run can also switch friction between its
-        stages.  Angles in [0, 90).  The materials of the bodies and walls are left untouched.
-        """
-        if particle_deg is not None:
-            angle = require_in_range("particle_deg", particle_deg, 0.0, 90.0, high_inclusive=False)
-            self.discs.tan_friction[:] = math.tan(math.radians(angle))
-        if wall_deg is not None:
-            angle = require_in_range("wall_deg", wall_deg, 0.0, 90.0, high_inclusive=False)
-            self._wall_arrays.tan_friction[:] = math.tan(math.radians(angle))
-        self._rebuild(self._disc_positions())
-        self._restart_integrator()
+        """Override the friction angles [deg], in [0, 90), of every disc (phi_m) and/or every wall
+        (delta); the materials are left untouched (:func:`pydem_edu.preparation.set_friction`)."""
+        preparation.set_friction(self, particle_deg, wall_deg)
 
     def __repr__(self) -> str:
         return (
@@ -550,34 +373,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ geometry
     def _disc_positions(self) -> np.ndarray:
-        x, y = self._disc_coordinates()
-        return np.column_stack([x, y])
-
-    def _disc_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
-        """x and y [m] of every disc centre (1-D arrays)."""
-        x, y, _, _ = self._disc_coordinates_and_arms()
-        return x, y
-
-    def _disc_coordinates_and_arms(self):
-        """(x, y, arm_x, arm_y): disc centres [m] and their arms from the body's centre (None if all zero)."""
-        position = self.bodies.position
-        if self._one_disc_per_body and not self._has_offsets:
-            return position[:, 0], position[:, 1], None, None
-        body = self.discs.body
-        x, y = position[body, 0], position[body, 1]
-        arm_x, arm_y = self._disc_arms()
-        if arm_x is not None:
-            x, y = x + arm_x, y + arm_y
-        return x, y, arm_x, arm_y
-
-    def _disc_arms(self) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
-        """Disc centres relative to their body's centre of mass, in world axes; (None, None) if all zero."""
-        if not self._has_offsets:
-            return None, None
-        angle = self.bodies.angle[self.discs.body]
-        c, s = np.cos(angle), np.sin(angle)
-        off = self.discs.offset
-        return c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]
+        return self._positions.positions(self.bodies, self.discs)
 
     def _rebuild(self, positions: np.ndarray) -> None:
         """The neighbour search: new candidates for both contact stages (their history carried over)."""
@@ -593,67 +389,14 @@ class Simulation:
     def largest_overlap_fraction(self, walls: bool = True) -> float:
         """The largest overlap now, as a fraction of the smaller radius of the pair (0 with no contact):
         between particles, and with the walls unless ``walls`` is False."""
-        x, y = self._disc_coordinates()
-        worst = 0.0
-        for stage in (self._pairs, self._wall_contacts) if walls else (self._pairs,):
-            g = stage.geometry(x, y, self._wall_arrays)
-            if len(g.rows):
-                worst = max(worst, float(np.max(g.overlap / stage.smaller_radius[g.rows])))
-        return worst
-
-    def _check_initial_overlaps(self, tolerance: float) -> None:
-        x, y = self._disc_coordinates()
-        for stage in (self._pairs, self._wall_contacts):
-            g = stage.geometry(x, y, self._wall_arrays)
-            ratio = g.overlap / stage.smaller_radius[g.rows]
-            if np.any(ratio > tolerance):
-                k = int(np.argmax(ratio))
-                row = g.rows[k]
-                raise InputError(
-                    f"bodies start overlapping: body {int(stage.body_first[row])} and {stage.describe_other(row, k, g)} "
-                    f"overlap by {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the smaller radius (allowed: "
-                    f"initial_overlap_tolerance = {tolerance:g}); {int(np.sum(ratio > tolerance))} such pair(s)"
-                )
+        x, y = self._positions.coordinates(self.bodies, self.discs)
+        stages = (self._pairs, self._wall_contacts) if walls else (self._pairs,)
+        return timestep.largest_overlap_fraction(stages, x, y, self._wall_arrays)
 
     # ------------------------------------------------------------------ forces
-    def _check_threads(self, threads: int) -> int:
-        import numba
-
-        available = numba.config.NUMBA_NUM_THREADS
-        if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= available:
-            raise InputError(f"threads = {threads!r} must be an integer from 1 to {available} (NUMBA_NUM_THREADS)")
-        if threads > 1 and self.kernel != "compiled":
-            raise InputError(f"threads = {threads} needs the compiled kernel (kernel = {self.kernel!r} was chosen)")
-        return threads
-
-    def _choose_kernel(self, kernel: str) -> str:
-        if kernel not in ("auto", "numpy", "compiled"):
-            raise InputError(f"kernel = {kernel!r} is not one of 'auto', 'numpy', 'compiled'")
-        if kernel == "numpy":
-            return "numpy"
-        foreign = [w for w in self.walls if w.kind not in _compiled.WALL_KIND_CODES]
-        if foreign:  # a wall kind of the user's own: its geometry has no compiled twin
-            if kernel == "compiled":
-                raise InputError(f"kernel='compiled': wall {foreign[0]!r} is of a kind without a compiled twin "
-                                 f"(the compiled narrow phase knows Segment and Arc); use kernel='numpy' or 'auto'")
-            return "numpy"
-        codes = {}
-        for name, model in (("particle_model", self.particle_model), ("wall_model", self.wall_model)):
-            codes[name] = _compiled.law_codes(model.normal, model.tangential)
-            if codes[name] is None and kernel == "compiled":
-                stale = stale_twin_reason(model.normal) or stale_twin_reason(model.tangential)
-                why = stale if stale else "scalar_twin() returns None"
-                raise InputError(
-                    f"kernel='compiled': {name} = {model!r} has a law without a compiled twin "
-                    f"({why}); use kernel='numpy' or 'auto'")
-        if any(c is None for c in codes.values()):
-            return "numpy"
-        self._law_codes = codes
-        return "compiled"
-
     def _compute_forces(self, state: BodyArrays) -> tuple[np.ndarray, np.ndarray]:
         """The force stages at the current positions: contacts, bonds, gravity, damping."""
-        x, y, arm_x, arm_y = self._disc_coordinates_and_arms()
+        x, y, arm_x, arm_y = self._positions.coordinates_and_arms(state, self.discs)
         if self._neighbours.needs_rebuild(x, y):
             self._rebuild(np.column_stack([x, y]))
         n = len(state)
@@ -688,10 +431,9 @@ class Simulation:
             force[:, 0] = np.bincount(bodies, weights=np.concatenate([p[1] for p in pieces]), minlength=n)
             force[:, 1] = np.bincount(bodies, weights=np.concatenate([p[2] for p in pieces]), minlength=n)
             moment = np.bincount(bodies, weights=np.concatenate([p[3] for p in pieces]), minlength=n).astype(float)
-        force += state.mass[:, None] * self._gravity_on_mobile
+        self._gravity.add_forces(force, state)
         if self.track_energy:
-            mobile = ~state.fixed
-            self._potential = -float(np.sum(state.mass[mobile] * (state.position[mobile] @ self.gravity)))
+            self._potential = self._gravity.potential(state)
         damped_force, damped_moment = self.damping.apply(force, moment, state.velocity, state.angular_velocity)
         if self.track_energy:
             self._damping_force = damped_force - force
@@ -702,13 +444,6 @@ class Simulation:
     # ------------------------------------------------------------------ energy
     def _book_state_energy(self, velocity_before: np.ndarray, omega_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Kinetic, gravitational and strain energy of the last step; returns the velocities they used."""
-        b = self.bodies
-        if self.integrator.velocities_at_half_step:
-            velocity = 0.5 * (velocity_before + b.velocity)
-            omega = 0.5 * (omega_before + b.angular_velocity)
-        else:
-            velocity, omega = b.velocity, b.angular_velocity
-        self.energy.book_state(b, velocity, omega, self._potential,
-                               self._pairs.stored[0] + self._wall_contacts.stored[0],
-                               self._pairs.stored[1] + self._wall_contacts.stored[1])
-        return velocity, omega
+        return self.energy.book_step(self.bodies, velocity_before, omega_before, self.integrator.velocities_at_half_step,
+                                     self._potential, self._pairs.stored[0] + self._wall_contacts.stored[0],
+                                     self._pairs.stored[1] + self._wall_contacts.stored[1])

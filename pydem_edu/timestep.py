@@ -1,4 +1,4 @@
-r"""Time step: the stability limit, the automatic choice, and the pre-flight check.
+r"""Time step: the stability limit, the automatic choice, the pre-flight check, and the checks of a run.
 
 For a contact of stiffness K between bodies whose inverse effective masses are
 :math:`w_i = 1/m_i + \rho_i^2 / I_i` (rho_i the body's reach: the largest distance from its
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from contact_laws.base import series_stiffness
-from pydem_edu.errors import PreflightError, SimulationError
+from pydem_edu.errors import InputError, PreflightError, SimulationError
 from pydem_edu.state import BodyArrays
 
 
@@ -157,3 +157,30 @@ def check_finite(bodies: BodyArrays, step: int, time: float) -> None:
         f"velocity={b.velocity[body]}); {int(bad.sum())} bodies affected",
         step=step, time=time, body=body,
     )
+
+
+def largest_overlap_fraction(stages, x: np.ndarray, y: np.ndarray, walls) -> float:
+    """The largest overlap of the candidates of the contact ``stages`` at disc centres ``x``, ``y``
+    [m], as a fraction of the smaller radius of the pair (0 with no contact)."""
+    worst = 0.0
+    for stage in stages:
+        g = stage.geometry(x, y, walls)
+        if len(g.rows):
+            worst = max(worst, float(np.max(g.overlap / stage.smaller_radius[g.rows])))
+    return worst
+
+
+def check_initial_overlaps(stages, x: np.ndarray, y: np.ndarray, walls, tolerance: float) -> None:
+    """Raise InputError, naming the first pair, if bodies start overlapping by more than ``tolerance``
+    of the smaller radius (``initial_overlap_tolerance``)."""
+    for stage in stages:
+        g = stage.geometry(x, y, walls)
+        ratio = g.overlap / stage.smaller_radius[g.rows]
+        if np.any(ratio > tolerance):
+            k = int(np.argmax(ratio))
+            row = g.rows[k]
+            raise InputError(
+                f"bodies start overlapping: body {int(stage.body_first[row])} and {stage.describe_other(row, k, g)} "
+                f"overlap by {g.overlap[k]:.4g} m = {ratio[k]:.3g} of the smaller radius (allowed: "
+                f"initial_overlap_tolerance = {tolerance:g}); {int(np.sum(ratio > tolerance))} such pair(s)"
+            )

@@ -1,0 +1,97 @@
+"""Changes to a simulation between its stages: what a packing or a run protocol does to the system.
+
+REDF grows the bodies (:func:`scale_bodies`) and lowers the friction while it packs
+(:func:`set_friction`); a release removes the walls of the box (:func:`remove_walls`).  Each
+change is made between two time steps: the Verlet list is rebuilt, the contacts keep their
+history where the pair still exists, and the integrator forgets what it carried over
+(``Simulation._restart_integrator``).  The public methods of
+:class:`~pydem_edu.simulation.Simulation` of the same names call these functions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pydem_edu import timestep
+from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.walls import WallArrays
+
+if TYPE_CHECKING:
+    from pydem_edu.simulation import Simulation
+
+
+def scale_bodies(sim: Simulation, factor: float) -> None:
+    """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion).
+
+    Disc radii and offsets are multiplied by ``factor``, masses by factor^2 and moments of
+    inertia by factor^4 (same density, unit thickness); positions, angles and velocities are
+    kept, so contacts overlap more (factor > 1) and push the bodies apart on the next steps.
+    Bond rest overlaps and widths scale with the discs.  The time step is kept; it is
+    checked again against the new stability limit (a larger body only raises the limit).
+    """
+    factor = require_positive("factor", factor)
+    b, d = sim.bodies, sim.discs
+    d.radius *= factor
+    d.offset *= factor
+    b.mass *= factor**2
+    b.inertia *= factor**4
+    b.inverse_mass = np.where(b.fixed, 0.0, 1.0 / b.mass)
+    b.inverse_inertia = np.where(b.fixed, 0.0, 1.0 / b.inertia)
+    b.reach *= factor
+    sim.bonds.rest_overlap *= factor
+    sim.bonds.radius *= factor
+    report = sim._analyse_timestep()
+    report.dt = sim.dt
+    timestep.check(report, sim.dt, sim.max_self_weight_overlap)
+    sim.preflight_report = report
+    largest = float(sim.discs.radius.max())
+    walls = sim._wall_arrays
+    if any(np.any(kind.array_too_tight(walls, rows, largest) != kind.array_too_tight(walls, rows, largest / factor))
+           for kind, rows in walls.kinds(np.arange(len(walls)))):
+        # a wall is too tight for the new largest disc and was not for the old (an arc): links may change
+        walls = WallArrays.from_walls(sim.walls, smallest_linked_arc=largest)
+        if not np.array_equal(walls.surface, sim._wall_arrays.surface):
+            walls.tan_friction = sim._wall_arrays.tan_friction
+            sim._wall_arrays = walls
+            sim._carry_wall_contacts(np.arange(len(sim.walls)))
+    sim._rebuild(sim._disc_positions())
+    sim._restart_integrator()
+
+
+def set_friction(sim: Simulation, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
+    """Override the friction angles [deg] of every disc (phi_m) and/or every wall (delta).
+
+    REDF lowers the friction while it packs; a run can also switch friction between its
+    stages.  Angles in [0, 90).  The materials of the bodies and walls are left untouched.
+    """
+    if particle_deg is not None:
+        angle = require_in_range("particle_deg", particle_deg, 0.0, 90.0, high_inclusive=False)
+        sim.discs.tan_friction[:] = math.tan(math.radians(angle))
+    if wall_deg is not None:
+        angle = require_in_range("wall_deg", wall_deg, 0.0, 90.0, high_inclusive=False)
+        sim._wall_arrays.tan_friction[:] = math.tan(math.radians(angle))
+    sim._rebuild(sim._disc_positions())
+    sim._restart_integrator()
+
+
+def remove_walls(sim: Simulation, indices: Sequence[int]) -> None:
+    """Delete walls (e.g. the box around a settled mass); their contacts vanish, the contacts
+    with the other walls go on with their history."""
+    drop = {int(i) for i in indices}
+    for i in drop:
+        if not 0 <= i < len(sim.walls):
+            raise IndexError(f"wall index {i} out of range: the simulation has {len(sim.walls)} walls")
+    kept = [k for k in range(len(sim.walls)) if k not in drop]
+    new_index = np.full(len(sim.walls), -1, dtype=np.int64)
+    new_index[kept] = np.arange(len(kept))
+    tan_friction = sim._wall_arrays.tan_friction[kept]  # keeps a set_friction override
+    sim.walls = [sim.walls[k] for k in kept]
+    sim._wall_arrays = WallArrays.from_walls(sim.walls, smallest_linked_arc=float(sim.discs.radius.max()))
+    sim._wall_arrays.tan_friction = tan_friction
+    sim._carry_wall_contacts(new_index)
+    sim._rebuild(sim._disc_positions())
+    sim._restart_integrator()
