@@ -45,6 +45,20 @@ def pytest_configure(config: pytest.Config) -> None:
             core.global_force_seed = seed  # what ``--hypothesis-seed`` sets
 
 
+#: modules whose tests take minutes (the tutorial notebooks, the packings, the section 4 heaps), run
+#: first: with one worker per core (pytest-xdist), the short tests then fill the gaps instead of
+#: one worker finishing a long notebook alone at the end
+LONG_MODULES = ("test_tutorials.py", "test_packing.py", "test_section4.py")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    def first_if_long(item: pytest.Item) -> int:
+        name = item.path.name
+        return LONG_MODULES.index(name) if name in LONG_MODULES else len(LONG_MODULES)
+
+    items.sort(key=first_if_long)  # stable: the order within each module is kept
+
+
 def pytest_report_header(config: pytest.Config) -> str:
     seed = core.global_force_seed
     origin = "random each run" if seed is None else f"seed {seed} (reproduce: python -m pytest --hypothesis-seed={seed})"

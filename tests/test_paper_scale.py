@@ -25,7 +25,8 @@ from scipy.stats import t as student_t
 from pydem_edu.runs.avalanche import run_avalanche
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 
-pytestmark = pytest.mark.slow
+# one worker runs them all under pytest-xdist: the three paper-scale runs are one module fixture
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("paper_scale")]
 
 ENSEMBLE = Path(__file__).resolve().parent.parent / "docs" / "results" / "table2_ensemble.csv"
 PREDICTION_SEED = 5
