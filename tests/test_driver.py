@@ -146,3 +146,18 @@ def test_every_built_in_kind_can_resume():
     from pydem_edu.scenarios.kinds import scenario_kinds
 
     assert all(kind.resumable for kind in scenario_kinds().values())
+
+
+def test_a_checkpoint_of_another_layout_is_refused_by_name(tmp_path):
+    """A checkpoint pickled before the Simulation became a composition of stages (no ``layout``) would
+    unpickle, then fail in the middle of the resumed run: it is refused when it is read."""
+    import pickle
+
+    from pydem_edu.errors import InputFileError
+    from pydem_edu.runs.driver import CHECKPOINT_LAYOUT
+
+    path = tmp_path / "checkpoint.pkl"
+    path.write_bytes(pickle.dumps({"run": None, "observers": [], "stop_rules": [], "scenario": None}, protocol=4))
+    with pytest.raises(InputFileError, match=f"checkpoint layout 1, this version reads {CHECKPOINT_LAYOUT}") as error:
+        load_checkpoint(path)
+    assert str(path) in str(error.value) and "without --resume" in str(error.value)

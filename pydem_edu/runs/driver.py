@@ -43,7 +43,12 @@ from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.simulation import Simulation
 
 #: what a checkpoint file holds, besides the kind's own entries
-CHECKPOINT_KEYS = ("run", "observers", "stop_rules", "scenario")
+CHECKPOINT_KEYS = ("run", "observers", "stop_rules", "scenario", "layout")
+
+#: the layout of the objects a checkpoint pickles (the Simulation's stages and their attributes); a
+#: checkpoint of another layout is refused by name, instead of failing in the middle of the resumed
+#: run.  2: the Simulation composed of the stages of ``pydem_edu/stages/`` (2026-12-22).
+CHECKPOINT_LAYOUT = 2
 
 
 @dataclass
@@ -209,7 +214,7 @@ class Checkpoint:
         temporary = Path(f"{self.path}.tmp")
         with open(temporary, "wb") as handle:
             pickle.dump({"run": run, "observers": list(observers), "stop_rules": list(stop_rules),
-                         "scenario": self.scenario, **self.extra}, handle)
+                         "scenario": self.scenario, "layout": CHECKPOINT_LAYOUT, **self.extra}, handle)
         os.replace(temporary, self.path)
 
 
@@ -291,6 +296,10 @@ def load_checkpoint(path: Path, scenario: object | None = None, extra_keys: Sequ
         raise InputFileError(f"{path} cannot be read as a checkpoint ({type(error).__name__}: {error}; written by "
                              "another version of pydem-edu?): run without --resume to start again") from None
     needed = set(CHECKPOINT_KEYS) | set(extra_keys)
+    if isinstance(saved, dict) and "run" in saved and saved.get("layout") != CHECKPOINT_LAYOUT:
+        raise InputFileError(f"{path} was written by another version of pydem-edu (checkpoint layout "
+                             f"{saved.get('layout', 1)}, this version reads {CHECKPOINT_LAYOUT}): run without --resume "
+                             "to start again")
     if not isinstance(saved, dict) or not needed <= set(saved):
         raise InputFileError(f"{path} is not a pydem-edu checkpoint of this kind of run (or was written by an "
                              "earlier version of pydem-edu): run without --resume to start again")
