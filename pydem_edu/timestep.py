@@ -159,14 +159,21 @@ def check_finite(bodies: BodyArrays, step: int, time: float) -> None:
     )
 
 
+def _overlap_ratios(stage, x: np.ndarray, y: np.ndarray, walls):
+    """The overlapping candidates of a contact ``stage`` at disc centres ``x``, ``y`` [m]: their
+    geometry and each overlap as a fraction of the smaller radius of the pair."""
+    g = stage.geometry(x, y, walls)
+    return g, g.overlap / stage.smaller_radius[g.rows]
+
+
 def largest_overlap_fraction(stages, x: np.ndarray, y: np.ndarray, walls) -> float:
     """The largest overlap of the candidates of the contact ``stages`` at disc centres ``x``, ``y``
     [m], as a fraction of the smaller radius of the pair (0 with no contact)."""
     worst = 0.0
     for stage in stages:
-        g = stage.geometry(x, y, walls)
-        if len(g.rows):
-            worst = max(worst, float(np.max(g.overlap / stage.smaller_radius[g.rows])))
+        _, ratio = _overlap_ratios(stage, x, y, walls)
+        if len(ratio):
+            worst = max(worst, float(np.max(ratio)))
     return worst
 
 
@@ -174,8 +181,7 @@ def check_initial_overlaps(stages, x: np.ndarray, y: np.ndarray, walls, toleranc
     """Raise InputError, naming the first pair, if bodies start overlapping by more than ``tolerance``
     of the smaller radius (``initial_overlap_tolerance``)."""
     for stage in stages:
-        g = stage.geometry(x, y, walls)
-        ratio = g.overlap / stage.smaller_radius[g.rows]
+        g, ratio = _overlap_ratios(stage, x, y, walls)
         if np.any(ratio > tolerance):
             k = int(np.argmax(ratio))
             row = g.rows[k]
