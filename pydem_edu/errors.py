@@ -8,9 +8,11 @@ Which is which::
     |   +-- PreflightError              the parameters together would not give a meaningful run
     +-- UnknownNameError (a KeyError)   a name that is not one of the valid ones
     +-- SimulationError (RuntimeError)  a run that became non-physical
+    +-- OutputError (OSError)           a run's results could not be written (a full disk)
 
 The first three and UnknownNameError are the user's to fix (the command line prints them as one
-line); a SimulationError is a run that failed.  A plain ValueError, KeyError or TypeError raised
+line); a SimulationError is a run that failed, an OutputError one whose files could not all be
+written (one line too, saying which files were kept).  A plain ValueError, KeyError or TypeError raised
 inside pydem-edu is none of these: it is a bug, and the command line shows its traceback.
 """
 
@@ -51,6 +53,13 @@ class UnknownNameError(PydemError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0]) if len(self.args) == 1 else super().__str__()
+
+
+class OutputError(PydemError, OSError):
+    """A file of a run's results could not be written (no space left, a quota, a read-only or vanished
+    folder).  The message names the file, the reason and which files of the run were kept; no
+    half-written or temporary file is left behind (every output is written to a temporary name and
+    renamed)."""
 
 
 class SimulationError(PydemError, RuntimeError):
