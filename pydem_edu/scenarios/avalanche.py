@@ -395,16 +395,17 @@ UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks":
 PACKING_FRICTION_DEG = 25.0
 
 
-def pack(scenario: AvalancheParameters, cache_dir: str | Path | None = None, progress=None) -> Packing:
+def pack(scenario: AvalancheParameters, cache_dir: str | Path | None = None, progress=None, log=None) -> Packing:
     """The REDF packing of the scenario's release polygon; reused from ``cache_dir`` when it holds one for
-    the same key.  The grains and walls start from ``PACKING_FRICTION_DEG``, whatever the model's
-    phi_m and delta, so every model of one particle type and seed gets the same packing."""
+    the same key (the same packing to the last bit: a run is the same with or without the cache;
+    ``log`` is told which).  The grains and walls start from ``PACKING_FRICTION_DEG``, whatever the
+    model's phi_m and delta, so every model of one particle type and seed gets the same packing."""
     rock = replace(scenario.rock, friction_deg=PACKING_FRICTION_DEG)
     box = replace(scenario.bed, friction_deg=PACKING_FRICTION_DEG)
     return cached_packing(cache_dir, f"packing-{scenario.particle_type}", scenario.packing_inputs(),
                           lambda: redf_pack(scenario.release_region(), scenario.shape, rock,
                                             porosity=scenario.porosity, dispersity=scenario.dispersity,
-                                            seed=scenario.seed, wall_material=box, progress=progress))
+                                            seed=scenario.seed, wall_material=box, progress=progress), log=log)
 
 
 @dataclass
