@@ -57,6 +57,26 @@ class ParticleShape:
         object.__setattr__(self, "discs", centred)
 
     @classmethod
+    def from_centred_discs(cls, kind: str, discs: tuple[tuple[float, float, float], ...]) -> ParticleShape:
+        """The shape whose discs are exactly ``discs``, which already lie about their centroid (the
+        ``discs`` of a shape, saved and read back).
+
+        The constructor centres the discs it is given by subtracting their centroid; for discs
+        already centred that centroid is not exactly zero but of rounding size (1e-17 m), and
+        subtracting it changes the offsets' last bits: a shape rebuilt from its own discs would not
+        be the same shape, and a packing read back from a file would not be the run that made it.
+        Here the discs are checked (kind, radii, centred to within 1e-9 of the shape's size) and kept
+        bit for bit."""
+        shape = cls(kind, discs)
+        exact = tuple((float(x), float(y), float(r)) for x, y, r in discs)
+        size = max(abs(x) + r for x, _, r in exact)
+        if max(math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(exact, shape.discs, strict=True)) > 1e-9 * size:
+            raise InputError(f"discs {exact} do not lie about their centroid (from_centred_discs keeps them as given): "
+                             "build the shape with ParticleShape(kind, discs), which centres them")
+        object.__setattr__(shape, "discs", exact)
+        return shape
+
+    @classmethod
     def disc(cls, radius: float) -> ParticleShape:
         """Type A: one disc of ``radius`` [m]."""
         return cls("disc", ((0.0, 0.0, float(radius)),))

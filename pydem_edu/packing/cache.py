@@ -23,6 +23,8 @@ from pathlib import Path
 
 import contact_laws
 import pydem_edu
+from pydem_edu.errors import InputFileError
+from pydem_edu.io.files import is_write_refusal
 from pydem_edu.packing.redf import Packing
 
 
@@ -52,16 +54,35 @@ def packing_key(inputs: Mapping[str, object]) -> str:
 
 
 def cached_packing(cache_dir: str | Path | None, prefix: str, inputs: Mapping[str, object],
-                   make: Callable[[], Packing]) -> Packing:
+                   make: Callable[[], Packing], log: Callable[[str], None] | None = None) -> Packing:
     """The packing ``make()`` returns for ``inputs``, read from ``cache_dir`` if this code made one
     there before (file ``{prefix}-{packing_key(inputs)}.npz``), else made and saved there.  With
-    ``cache_dir`` None, made every time."""
+    ``cache_dir`` None, made every time.
+
+    A packing read back is the one that was saved to the last bit (:meth:`Packing.load`), so a run
+    gives the same result with or without the cache.  ``log`` (e.g. ``print``) is told whether the
+    packing was read from the cache or made; a damaged file in the cache is made again (and said
+    so), and a cache folder that cannot be written (read-only, full) only costs the saving."""
     if cache_dir is None:
         return make()
     path = Path(cache_dir) / f"{prefix}-{packing_key(inputs)}.npz"
+    say = log or (lambda message: None)
     if path.exists():
-        return Packing.load(path)
+        try:
+            packing = Packing.load(path)
+        except InputFileError as error:
+            say(f"packing cache: {error}; packing again")
+        else:
+            say(f"packing cache: read {path} (made by this code from the same inputs)")
+            return packing
     packing = make()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    packing.save(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        packing.save(path)
+    except OSError as error:
+        if not is_write_refusal(error):
+            raise
+        say(f"packing cache: could not save {path} ({error.strerror or error}); the run goes on without it")
+    else:
+        say(f"packing cache: saved {path}")
     return packing

@@ -35,10 +35,11 @@ and is saved to / loaded from ``.npz``.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
-import os
 import time as wallclock
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,7 +55,7 @@ from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.mass_properties import union_of_discs
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping
-from pydem_edu.errors import InputError, PreflightError
+from pydem_edu.errors import InputError, InputFileError, PreflightError
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
@@ -123,24 +124,52 @@ class Packing:
                 "stages": len(self.stages), "steps": self.steps, "wall_time_s": self.wall_time}
 
     def save(self, path: str | Path) -> None:
+        """Write the packing to ``path`` (``.npz``: its arrays, and its other fields as JSON; no pickle),
+        atomically (:func:`~pydem_edu.io.files.atomic_output`: concurrent writers of one path are safe)."""
+        from pydem_edu.io.files import atomic_output
+
         meta = {"kind": self.shape.kind, "discs": self.shape.discs, "porosity": self.porosity,
                 "porosity_union": self.porosity_union, "pressure": self.pressure,
                 "wall_pressures": self.wall_pressures, "friction_deg": self.friction_deg,
-                "stages": self.stages, "steps": self.steps, "wall_time": self.wall_time}
-        path = Path(path)
-        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp.npz")  # one per process: concurrent writers are safe
-        np.savez(tmp, polygon=self.polygon, scales=self.scales, positions=self.positions, angles=self.angles,
-                 meta=np.array(json.dumps(meta)))
-        tmp.replace(path)
+                "stages": self.stages, "steps": self.steps, "wall_time": self.wall_time,
+                "checksum": self._checksum()}
+        with atomic_output(Path(path)) as temporary:
+            np.savez(temporary, polygon=self.polygon, scales=self.scales, positions=self.positions, angles=self.angles,
+                     meta=np.array(json.dumps(meta)))
+
+    def _checksum(self) -> str:
+        """SHA-256 of the arrays and the shape (what a run made from the packing depends on)."""
+        digest = hashlib.sha256(json.dumps([self.shape.kind, self.shape.discs]).encode())
+        for array in (self.polygon, self.scales, self.positions, self.angles):
+            array = np.ascontiguousarray(array, dtype=float)
+            digest.update(f"{array.shape}".encode())
+            digest.update(array.tobytes())
+        return digest.hexdigest()
 
     @classmethod
     def load(cls, path: str | Path) -> Packing:
-        with np.load(Path(path)) as data:
-            meta = json.loads(str(data["meta"]))
-            shape = ParticleShape(meta["kind"], tuple(tuple(d) for d in meta["discs"]))
-            return cls(shape, data["polygon"], data["scales"], data["positions"], data["angles"],
-                       meta["porosity"], meta["porosity_union"], meta["pressure"], meta["wall_pressures"],
-                       meta["friction_deg"], meta["stages"], meta["steps"], meta["wall_time"])
+        """The packing :meth:`save` wrote to ``path``, the same to the last bit (its shape's discs are kept
+        as saved: :meth:`ParticleShape.from_centred_discs`); InputFileError naming the file if it is
+        not one, was cut short or is damaged (the checksum of its arrays)."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                shape = ParticleShape.from_centred_discs(meta["kind"], tuple(tuple(d) for d in meta["discs"]))
+                packing = cls(shape, data["polygon"], data["scales"], data["positions"], data["angles"],
+                              meta["porosity"], meta["porosity_union"], meta["pressure"], meta["wall_pressures"],
+                              meta["friction_deg"], meta["stages"], meta["steps"], meta["wall_time"])
+        except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as error:
+            raise InputFileError(f"{path} is not a readable packing file (damaged or cut short: {type(error).__name__}: "
+                                 f"{error}); delete it to pack again") from None
+        if meta.get("checksum") != packing._checksum():
+            raise InputFileError(f"{path} is damaged: its arrays do not match their SHA-256 checksum; delete it to pack "
+                                 "again")
+        count = len(packing.scales)
+        if packing.positions.shape != (count, 2) or packing.angles.shape != (count,) or packing.polygon.ndim != 2:
+            raise InputFileError(f"{path} is not a packing file: its arrays do not agree ({count} scales, positions "
+                                 f"{packing.positions.shape}, angles {packing.angles.shape}); delete it to pack again")
+        return packing
 
 
 def expected_count(shape: ParticleShape, polygon: np.ndarray, porosity: float, dispersity: float) -> int:
