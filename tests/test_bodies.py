@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from contact_laws import Bond, ContactModel, Frictionless, LinearElastic
 from pydem_edu import Clump, Cluster, Disc, Material, Segment, Simulation
@@ -179,3 +181,64 @@ def test_disc_mass_and_inertia():
     m = 3283.0 * math.pi * 0.09
     assert sim.bodies.mass[0] == pytest.approx(m)
     assert sim.bodies.inertia[0] == pytest.approx(0.5 * m * 0.09)
+
+
+# ---------------------------------------------------------------------- frame invariance of mass properties
+coordinate = st.floats(-5.0, 5.0, allow_nan=False)
+
+
+@st.composite
+def asymmetric_clumps(draw) -> tuple[np.ndarray, np.ndarray]:
+    """Two to four discs of radii 0.1-0.5 m, each overlapping the one before it (centres 0.3-0.9 of
+    their radii's sum apart, in any direction), the first anywhere within 5 m of the origin: clumps
+    whose centroid is far from their frame origin and from any symmetry line."""
+    count = draw(st.integers(2, 4))
+    radii = [draw(st.floats(0.1, 0.5))]
+    centres = [(draw(coordinate), draw(coordinate))]
+    for _ in range(count - 1):
+        radius = draw(st.floats(0.1, 0.5))
+        distance = draw(st.floats(0.3, 0.9)) * (radius + radii[-1])
+        direction = draw(st.floats(0.0, 2.0 * math.pi))
+        x, y = centres[-1]
+        centres.append((x + distance * math.cos(direction), y + distance * math.sin(direction)))
+        radii.append(radius)
+    return np.array(centres), np.array(radii)
+
+
+def _turn(points: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return points @ np.array([[c, -s], [s, c]]).T
+
+
+@given(clump=asymmetric_clumps(), shift=st.tuples(coordinate, coordinate), angle=st.floats(0.0, 2.0 * math.pi))
+@settings(max_examples=200, deadline=None)
+def test_union_mass_properties_move_with_the_discs(clump, shift, angle):
+    """Moving every disc by ``shift`` moves the centroid by ``shift``; turning them about the origin
+    turns it; the area and the polar moment about the centroid change with neither (the polar
+    moment is measured about the centroid: without the parallel-axis shift -A |c|^2 it is measured
+    about the frame origin, and a clump's moment of inertia would depend on where its frame is)."""
+    centres, radii = clump
+    here = union_of_discs(centres, radii)
+    for moved, expected_centroid in ((centres + shift, here.centroid + shift),
+                                     (_turn(centres, angle), _turn(here.centroid, angle))):
+        there = union_of_discs(moved, radii)
+        assert there.area == pytest.approx(here.area, rel=1e-12)
+        np.testing.assert_allclose(there.centroid, expected_centroid, rtol=0, atol=1e-12)
+        assert there.polar_moment == pytest.approx(here.polar_moment, rel=1e-9)
+
+
+@given(clump=asymmetric_clumps(), origin=st.tuples(coordinate, coordinate), angle=st.floats(0.0, 2.0 * math.pi))
+@settings(max_examples=50, deadline=None)
+@pytest.mark.parametrize("convention", ["union", "sum"])
+def test_a_clumps_frame_origin_does_not_change_the_body(convention, clump, origin, angle):
+    """The same discs given relative to another frame origin, the clump placed so that they land on
+    the same places: the same mass, centre of mass and moment of inertia [kg m^2]."""
+    centres, radii = clump
+    discs = np.column_stack([centres, radii])
+    reference = Clump(discs, ROCK, position=(0.0, 0.0), angle=angle, mass_properties=convention).rigid_parts()[0]
+    moved_discs = np.column_stack([centres - origin, radii])
+    placed = Clump(moved_discs, ROCK, position=_turn(np.asarray(origin), angle), angle=angle,
+                   mass_properties=convention).rigid_parts()[0]
+    assert placed.mass == pytest.approx(reference.mass, rel=1e-12)
+    np.testing.assert_allclose(placed.position, reference.position, rtol=0, atol=1e-11)
+    assert placed.inertia == pytest.approx(reference.inertia, rel=1e-9)
