@@ -36,7 +36,7 @@ from pydem_edu.recorders import Recorder
 from pydem_edu.stages import BondStage, DiscPairContacts, DiscPositions, DiscWallContacts, Gravity, compiled_loop
 from pydem_edu.stages.contacts_in_force import ContactArrays, contacts_in_force
 from pydem_edu.state import BodyArrays, BondArrays, assemble
-from pydem_edu.validation import require_in_range, require_positive, require_vector
+from pydem_edu.validation import require_count, require_in_range, require_number, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
 
 __all__ = ["ContactArrays", "Simulation"]
@@ -290,19 +290,26 @@ class Simulation:
     ) -> Simulation:
         """Run for ``duration`` [s] or ``steps`` steps, or until ``until(sim)`` is True.
 
+        ``duration`` and ``max_duration`` are positive finite numbers [s] (rounded to whole steps of
+        dt); ``steps`` an integer >= 0 (0: nothing to do); ``check_every`` an integer >= 1.  Anything
+        else is refused with an InputError naming it (a float 2.7 is not a number of steps).
         ``until`` is evaluated every ``check_every`` steps; with ``until`` alone, give
         ``max_duration`` [s] as a guard (a TimeoutError-free stop: the run just ends there).
         ``progress=True`` prints a bar with simulated time and ETA to stderr.
         """
         if duration is None and steps is None and until is None:
             raise InputError("run needs duration [s], steps, or until=callable")
+        check_every = require_count("check_every", check_every, minimum=1)
+        if until is not None and not callable(until):
+            raise InputError(f"until = {until!r} must be a callable taking the Simulation and returning True to stop")
         target_steps = None
         if duration is not None:
-            target_steps = round(require_positive("duration", duration, "s") / self.dt)
+            target_steps = round(require_positive("duration", require_number("duration", duration, "s"), "s") / self.dt)
         if steps is not None:
-            target_steps = int(steps) if target_steps is None else min(target_steps, int(steps))
+            steps = require_count("steps", steps, minimum=0)
+            target_steps = steps if target_steps is None else min(target_steps, steps)
         if max_duration is not None:
-            guard = round(require_positive("max_duration", max_duration, "s") / self.dt)
+            guard = round(require_positive("max_duration", require_number("max_duration", max_duration, "s"), "s") / self.dt)
             target_steps = guard if target_steps is None else min(target_steps, guard)
         start_step, start_wall = self.step_count, wallclock.perf_counter()
         bar = ProgressBar(self, target_steps) if progress else None

@@ -38,3 +38,13 @@ def require_vector(name: str, value: Sequence[float] | np.ndarray, size: int = 2
     if array.shape != (size,) or not np.all(np.isfinite(array)):
         raise InputError(f"{name} must be {size} finite numbers, got {value!r}")
     return array
+
+
+def require_number(name: str, value: object, unit: str = "") -> float:
+    """``float(value)`` if ``value`` is a real number (a Python or NumPy int or float; not a bool, not a
+    string that reads as one), else InputError naming the parameter: ``duration = '0.5'`` is a slip
+    of the caller, not half a second."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer | np.floating):
+        u = f" [{unit}]" if unit else ""
+        raise InputError(f"{name} = {value!r} must be a number{u}")
+    return float(value)
