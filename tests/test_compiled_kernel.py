@@ -222,3 +222,56 @@ def test_check_contact_law_compares_a_twin_with_the_array_methods():
     assert "not used" in measured["compiled_twin"]
     assert check_contact_law(HystereticCR(CR=0.3))["twin_worst_relative_error"] < 1e-12
     assert check_contact_law(Coulomb(Rs=10.0))["twin_worst_relative_error"] < 1e-12
+
+
+#: run in a fresh interpreter with NUMBA_NUM_THREADS=2: the same column collapse on one thread and
+#: on two, through the compiled loop and one Python step at a time; the arrays go to the .npz named
+#: by argv[1]
+_TWO_THREADS_SCRIPT = """
+import sys
+import numba
+import numpy as np
+from pydem_edu.contacts import compiled
+from pydem_edu.scenarios.column_collapse import column_collapse
+
+assert numba.config.NUMBA_NUM_THREADS == 2, numba.config.NUMBA_NUM_THREADS
+LEDGER = ("kinetic_translation", "kinetic_rotation", "gravitational", "strain_normal", "strain_shear",
+          "dissipated_normal", "dissipated_friction", "dissipated_damping")
+arrays = {}
+for loop in ("python", "compiled"):  # the Python steps first: they call the parallel loop from Python
+    for threads in (1, 2):
+        sim = column_collapse(12, 12, track_energy=True, kernel="compiled", threads=threads)
+        if loop == "python":
+            sim._compiled_loop_applies = lambda: False
+        used_before = len(compiled.contact_forces_parallel.signatures)
+        sim.run(steps=1200)
+        if loop == "python":  # the parallel function ran only on two threads
+            assert (len(compiled.contact_forces_parallel.signatures) > used_before) == (threads == 2)
+        key = f"{loop}{threads}"
+        for name in ("position", "velocity", "angle", "angular_velocity"):
+            arrays[f"{key}_{name}"] = getattr(sim.bodies, name)
+        arrays[f"{key}_ledger"] = np.array([getattr(sim.energy, k) for k in LEDGER])
+        arrays[f"{key}_contacts"] = np.array(len(sim.contacts))
+np.savez(sys.argv[1], **arrays)
+"""
+
+
+def test_the_parallel_contact_loop_equals_the_serial_one_bit_for_bit_on_any_machine(tmp_path):
+    """``Simulation(threads=2)`` sums the contacts onto the bodies in contact order, so two threads
+    take the steps of one to the last bit.  tests/test_compiled_steps.py checks it in this process,
+    and skips where Numba has one thread; here a fresh interpreter is given two threads
+    (NUMBA_NUM_THREADS=2, allowed on a one-core machine: the threads then share the core), so the
+    parallel loop runs and is compared on every machine."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "threads.npz"
+    subprocess.run([sys.executable, "-c", _TWO_THREADS_SCRIPT, str(out)], check=True,
+                   env={**os.environ, "NUMBA_NUM_THREADS": "2"})
+    with np.load(out) as runs:
+        for loop in ("python", "compiled"):
+            for name in ("position", "velocity", "angle", "angular_velocity", "ledger", "contacts"):
+                np.testing.assert_array_equal(runs[f"{loop}2_{name}"], runs[f"{loop}1_{name}"], err_msg=f"{loop} {name}")
+            assert int(runs[f"{loop}1_contacts"]) > 100  # a dense scene: the threads split many contacts
+        np.testing.assert_array_equal(runs["compiled2_position"], runs["python2_position"])  # one scene, both loops
