@@ -48,6 +48,12 @@ def available() -> list[str]:
     return sorted(_registry)
 
 
+def registered_classes() -> list[type[ContactLaw]]:
+    """The class of every registered law, built-in and from installed packages."""
+    _load_entry_points()
+    return list(_registry.values())
+
+
 def get(name: str) -> type[ContactLaw]:
     """The law class registered as ``name``; a KeyError lists the names (with a close match)."""
     _load_entry_points()

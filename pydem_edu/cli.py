@@ -11,10 +11,13 @@ cluster), ``table2-ensemble`` (Table 2 as means and spreads over a sweep's packi
 A mistake in the input (a missing, unreadable or malformed file, a bad value, an unknown name, an
 existing file given as an output directory) is one line on stderr naming it, exit status 2; a run
 that fails (a SimulationError, a failed model or sweep run) is one line too, saying where its
-records are, exit status 1.  Anything else is a bug and shows its traceback.  "The input" means
-the project's own error types (:mod:`pydem_edu.errors`: InputError, InputFileError, PreflightError,
-UnknownNameError) and FileNotFoundError / FileExistsError naming a path; a bare ValueError or
-KeyError is not one of them, so a bug that raises one is not disguised as a mistake of the user's.
+records are, exit status 1, as is a write the machine refuses (a full disk, a read-only folder:
+an OutputError naming the files kept).  Ctrl-C ends a command with status 130, SIGTERM with 143;
+a run after release first writes its checkpoint (``--resume`` continues it).  Anything else is
+a bug and shows its traceback.  "The input" means the project's own error types
+(:mod:`pydem_edu.errors`: InputError, InputFileError, PreflightError, UnknownNameError) and
+FileNotFoundError / FileExistsError naming a path; a bare ValueError or KeyError is not one of
+them, so a bug that raises one is not disguised as a mistake of the user's.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import os
 import sys
 from pathlib import Path
 
-from pydem_edu.errors import InputError, PydemError, SimulationError, UnknownNameError
+from pydem_edu.errors import InputError, OutputError, PydemError, SimulationError, UnknownNameError
 
 #: the contact kernels of ``Simulation(kernel=...)``
 KERNELS = ("auto", "numpy", "compiled")
@@ -74,6 +77,8 @@ def _bench(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     """``pydem-edu run``: a scenario of any kind through its kind's driver (pydem_edu.scenarios.kinds)."""
     from pydem_edu.io.files import prepare_output_directory, require_directory_path
+    from pydem_edu.runs.driver import checkpoint_path
+    from pydem_edu.runs.outputs import log_line
     from pydem_edu.scenarios.kinds import load_scenario, scenario_kind, scenario_kinds
 
     scenario = load_scenario(args.scenario, quick=args.quick)
@@ -86,7 +91,14 @@ def _run(args: argparse.Namespace) -> int:
         raise InputError(f"--resume: a {kind.name} run keeps no checkpoint (the kinds that do: {resumable}); "
                          "run it again")
     out = require_directory_path(args.out) if args.resume else prepare_output_directory(args.out, args.overwrite)
-    metrics = kind.run_function()(scenario, out, **options)
+    try:
+        metrics = kind.run_function()(scenario, out, **options)
+    except KeyboardInterrupt:
+        if kind.resumable and checkpoint_path(out).exists():
+            quick = " --quick" if args.quick else ""
+            cache = f" --cache {args.cache}" if args.cache else ""
+            log_line(f"resume with: pydem-edu run {args.scenario}{quick}{cache} --out {out} --resume")
+        raise
     _print_metrics(scenario.name, metrics)
     print(f"outputs in {out}/")
     return 0
@@ -242,7 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quick", action="store_true", help="the reduced version: avalanches with 3 times larger "
                      "particles (9 times fewer), chutes with 2 times larger (4 times fewer)")
     run.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
-    run.add_argument("--resume", action="store_true", help="continue an interrupted run from OUT/checkpoint.pkl")
+    run.add_argument("--resume", action="store_true", help="continue a run interrupted by Ctrl-C or SIGTERM from "
+                     "OUT/checkpoint.npz (give the same scenario and options)")
     run.add_argument("--no-vtk", action="store_true", help="skip the VTK frames")
     run.add_argument("--no-animation", action="store_true", help="skip the animation")
     run.add_argument("--cache", default=None, help="directory of reusable REDF packings (default: none)")
@@ -382,13 +395,17 @@ def _print_error(command: str, error: BaseException | str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from pydem_edu.io.files import is_write_refusal
+    from pydem_edu.runs.interrupts import exit_status, sigterm_raises
+
     os.environ.setdefault("MPLBACKEND", "Agg")  # the commands write figures to files, never to a window
     args = build_parser().parse_args(argv)
     try:
-        return args.handler(args)
-    except KeyboardInterrupt:
-        return 130
-    except SimulationError as error:  # a run that failed; the error's note says where its records are
+        with sigterm_raises():  # SIGTERM (a scheduler's stop) ends a command as Ctrl-C does: cleanly
+            return args.handler(args)
+    except KeyboardInterrupt as interrupt:  # Ctrl-C: 130; SIGTERM: 143
+        return exit_status(interrupt)
+    except (SimulationError, OutputError) as error:  # a run that failed, or whose files could not all be written
         _print_error(args.command, error)
         return 1
     except (PydemError, FileNotFoundError, FileExistsError) as error:  # the user's input (module docstring)
@@ -396,6 +413,11 @@ def main(argv: list[str] | None = None) -> int:
         # Not ValueError nor KeyError: those the library raises only for a bug, which shows its traceback.
         _print_error(args.command, error)
         return 2
+    except OSError as error:  # the machine refused a write (a full disk, a read-only folder): one line
+        if not is_write_refusal(error):
+            raise  # another OSError is a bug, with its traceback
+        _print_error(args.command, f"{error.filename or 'a file'}: {error.strerror or error}")
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -165,11 +165,11 @@ def test_an_input_file_that_is_a_directory(command, tmp_path, capsys):
 def test_a_corrupt_checkpoint_is_named(tmp_path, tiny_toml, capsys):
     out = tmp_path / "out"
     out.mkdir()
-    (out / "checkpoint.pkl").write_text("garbage\n")
+    (out / "checkpoint.npz").write_text("garbage\n")
     code, _, err = run_cli(capsys, "run", tiny_toml, "--out", out, "--resume")
     assert code == 2
     line = error_line(err, "run")
-    assert str(out / "checkpoint.pkl") in line and "without --resume" in line
+    assert str(out / "checkpoint.npz") in line and "without --resume" in line
 
 
 def test_a_corrupt_sweep_index_is_named(tmp_path, capsys):
@@ -242,7 +242,7 @@ def test_an_unknown_name_is_named_with_the_valid_ones(command, words, tmp_path, 
     (["repose", "--material", "glass", "--quick", "--count", "5", "--out", "{tmp}/r"], ["count = 5", ">= 20"]),
     (["section4", "--out", "{tmp}/r", "--workers", "0"], ["workers = 0", ">= 1"]),
     (["table2", "--out", "{tmp}/r", "--models", "2", "--workers", "0"], ["workers = 0", ">= 1"]),
-    (["run", "exp87", "--quick", "--resume", "--out", "{tmp}/r"], ["no checkpoint to resume from", "checkpoint.pkl"]),
+    (["run", "exp87", "--quick", "--resume", "--out", "{tmp}/r"], ["no checkpoint to resume from", "checkpoint.npz"]),
 ])
 def test_a_bad_value_is_named_before_anything_runs(command, words, tmp_path, capsys):
     sweep = tmp_path / "study.toml"

@@ -111,10 +111,10 @@ def test_a_chute_interrupted_and_resumed_is_the_uninterrupted_run(tmp_path, monk
     with pytest.raises(KeyboardInterrupt):
         runner.run_chute(scenario, split, **QUIET)
     monkeypatch.undo()
-    saved = load_checkpoint(split / "checkpoint.pkl", extra_keys=runner.CHECKPOINT_EXTRA)
+    saved = load_checkpoint(split / "checkpoint.npz", extra_keys=runner.CHECKPOINT_EXTRA)
     assert len(saved["run"].series["time_s"]) == 8 and not (split / "metrics.json").exists()
     runner.run_chute(scenario, split, resume=True, **QUIET)
-    assert not (split / "checkpoint.pkl").exists()
+    assert not (split / "checkpoint.npz").exists()
     assert _rows(split) == _rows(whole)
     assert _metrics(split) == _metrics(whole)
     for name in ("centres", "velocities"):
@@ -132,14 +132,14 @@ def test_a_heap_interrupted_and_resumed_is_the_uninterrupted_heap(tmp_path, monk
     with pytest.raises(KeyboardInterrupt):
         runner.run_heap(scenario, split, **QUIET)
     monkeypatch.undo()
-    assert (split / "checkpoint.pkl").exists() and not (split / "metrics.json").exists()
+    assert (split / "checkpoint.npz").exists() and not (split / "metrics.json").exists()
     other = scenario.replace(seed=scenario.seed + 1)
     with pytest.raises(ValueError, match="belongs to another scenario"):
         runner.run_heap(other, split, resume=True, **QUIET)
     runner.run_heap(scenario, split, resume=True, **QUIET)
     assert _rows(split) == _rows(whole)
     assert _metrics(split) == _metrics(whole)
-    assert not (split / "checkpoint.pkl").exists()
+    assert not (split / "checkpoint.npz").exists()
 
 
 def test_every_built_in_kind_can_resume():
@@ -149,15 +149,14 @@ def test_every_built_in_kind_can_resume():
 
 
 def test_a_checkpoint_of_another_layout_is_refused_by_name(tmp_path):
-    """A checkpoint pickled before the Simulation became a composition of stages (no ``layout``) would
-    unpickle, then fail in the middle of the resumed run: it is refused when it is read."""
-    import pickle
-
+    """A checkpoint of another layout would load, then fail in the middle of the resumed run: it is
+    refused when it is read, naming both layouts."""
     from pydem_edu.errors import InputFileError
+    from pydem_edu.io.object_graph import save_object_graph
     from pydem_edu.runs.driver import CHECKPOINT_LAYOUT
 
-    path = tmp_path / "checkpoint.pkl"
-    path.write_bytes(pickle.dumps({"run": None, "observers": [], "stop_rules": [], "scenario": None}, protocol=4))
-    with pytest.raises(InputFileError, match=f"checkpoint layout 1, this version reads {CHECKPOINT_LAYOUT}") as error:
+    path = tmp_path / "checkpoint.npz"
+    save_object_graph(path, {"run": None, "observers": [], "stop_rules": [], "scenario": None, "layout": 2})
+    with pytest.raises(InputFileError, match=f"checkpoint layout 2, this version reads {CHECKPOINT_LAYOUT}") as error:
         load_checkpoint(path)
     assert str(path) in str(error.value) and "without --resume" in str(error.value)

@@ -137,7 +137,7 @@ def _interrupt_and_resume(scenario: AvalancheScenario, folder: Path, monkeypatch
     with pytest.raises(KeyboardInterrupt):
         runner.run_avalanche(scenario, folder, **QUIET_RUN)
     monkeypatch.undo()  # the resumed run goes on without the planted Ctrl-C
-    checkpoint = folder / "checkpoint.pkl"
+    checkpoint = folder / "checkpoint.npz"
     assert checkpoint.exists() and not (folder / "metrics.json").exists()
     checkpoint_time = load_checkpoint(checkpoint, extra_keys=runner.CHECKPOINT_EXTRA)["run"].time
     runner.run_avalanche(scenario, folder, resume=True, **QUIET_RUN)
@@ -148,7 +148,7 @@ def _interrupt_and_resume(scenario: AvalancheScenario, folder: Path, monkeypatch
 def _assert_same_run(resumed: Path, uninterrupted: Path) -> None:
     """The same samples, bit for bit (the CSV and JSON hold every float's shortest round-trip repr).
 
-    The checkpoint pickles the whole simulation, and a run split into two calls of Simulation.run
+    The checkpoint holds the whole simulation, and a run split into two calls of Simulation.run
     at one of its checks takes the same steps in the same order, so nothing is left to a tolerance.
     """
     resumed_rows, uninterrupted_rows = _timeseries_rows(resumed), _timeseries_rows(uninterrupted)
@@ -244,12 +244,12 @@ def test_a_checkpoint_of_another_scenario_is_refused_naming_both(tmp_path, monke
     with pytest.raises(KeyboardInterrupt):
         runner.run_avalanche(scenario, tmp_path, **QUIET_RUN)
     other = dataclasses.replace(scenario, name="tiny-longer", max_duration=3.0)
-    with pytest.raises(ValueError, match=r"checkpoint\.pkl belongs to another scenario") as refusal:
+    with pytest.raises(ValueError, match=r"checkpoint\.npz belongs to another scenario") as refusal:
         runner.run_avalanche(other, tmp_path, resume=True, **QUIET_RUN)
     message = str(refusal.value)
     assert "'model2'" in message and "'tiny-longer'" in message  # the checkpoint's scenario and this run's
     assert "max_duration = 2.0 there, 3.0 here" in message
-    assert (tmp_path / "checkpoint.pkl").exists()  # refused, not consumed
+    assert (tmp_path / "checkpoint.npz").exists()  # refused, not consumed
 
 
 def test_a_finished_run_reads_back_as_written(tiny_run) -> None:

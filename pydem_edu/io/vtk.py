@@ -15,12 +15,13 @@ body state (with Leapfrog, the velocities of the last half step: dt/2 before the
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
 import meshio
 import numpy as np
+
+from pydem_edu.io.files import atomic_output
 
 
 def write_vtk_frame(path: str | Path, centres: np.ndarray, radii: np.ndarray, velocities: np.ndarray,
@@ -33,13 +34,18 @@ def write_vtk_frame(path: str | Path, centres: np.ndarray, radii: np.ndarray, ve
                        point_data={"radius": np.asarray(radii, dtype=float), "velocity": velocity,
                                    "speed": np.hypot(velocity[:, 0], velocity[:, 1]),
                                    "particle": np.asarray(particle, dtype=np.int64)})
-    meshio.write(str(path), mesh, file_format="vtu")
+    with atomic_output(path) as temporary:
+        meshio.write(str(temporary), mesh, file_format="vtu")
 
 
 def write_vtk_series(directory: str | Path, times: Sequence[float], centres: Sequence[np.ndarray],
                      radii: np.ndarray, velocities: Sequence[np.ndarray], particle: np.ndarray,
                      stem: str = "frame") -> Path:
-    """All frames into ``directory`` and the index ``frames.vtu.series``; returns the index path."""
+    """All frames into ``directory`` and the index ``frames.vtu.series``; returns the index path.
+
+    Frame files ``{stem}_NNNN.vtu`` left in ``directory`` by an earlier, longer run are removed, so
+    that the folder holds this run's series only (ParaView would otherwise offer the stale files
+    beside the index)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     entries = []
@@ -47,8 +53,11 @@ def write_vtk_series(directory: str | Path, times: Sequence[float], centres: Seq
         name = f"{stem}_{k:04d}.vtu"
         write_vtk_frame(directory / name, c, radii, v, particle)
         entries.append({"name": name, "time": float(t)})
+    written = {entry["name"] for entry in entries}
+    for stale in directory.glob(f"{stem}_[0-9][0-9][0-9][0-9]*.vtu"):
+        if stale.name not in written:
+            stale.unlink()
     index = directory / "frames.vtu.series"
-    tmp = directory / ".frames.vtu.series.tmp"
-    tmp.write_text(json.dumps({"file-series-version": "1.0", "files": entries}, indent=1))
-    os.replace(tmp, index)
+    with atomic_output(index) as temporary:
+        temporary.write_text(json.dumps({"file-series-version": "1.0", "files": entries}, indent=1))
     return index

@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib import animation
 
 from pydem_edu.errors import InputError
+from pydem_edu.io.files import atomic_output
 from pydem_edu.plot.snapshots import draw_discs, draw_walls
 from pydem_edu.walls import Wall
 
@@ -48,11 +49,14 @@ def write_animation(path_stem: str | Path, times: Sequence[float], centres: Sequ
 
     movie = animation.FuncAnimation(figure, show, frames=len(times), blit=False)
     stem = Path(path_stem)
-    if animation.writers.is_available("ffmpeg"):
-        path = stem.with_suffix(".mp4")
-        movie.save(str(path), writer=animation.FFMpegWriter(fps=fps), dpi=100)
-    else:
-        path = stem.with_suffix(".gif")
-        movie.save(str(path), writer=animation.PillowWriter(fps=fps), dpi=80)
-    plt.close(figure)
+    ffmpeg = animation.writers.is_available("ffmpeg")
+    path, other = (stem.with_suffix(".mp4"), stem.with_suffix(".gif")) if ffmpeg else \
+        (stem.with_suffix(".gif"), stem.with_suffix(".mp4"))
+    writer = animation.FFMpegWriter(fps=fps) if ffmpeg else animation.PillowWriter(fps=fps)
+    try:
+        with atomic_output(path) as temporary:
+            movie.save(str(temporary), writer=writer, dpi=100 if ffmpeg else 80)
+    finally:
+        plt.close(figure)
+    other.unlink(missing_ok=True)  # an earlier run's, in the other format
     return path

@@ -87,6 +87,12 @@ def avalanche_figure(times: Sequence[float], centers: Sequence[np.ndarray], spee
 
 
 def save_figure(figure: plt.Figure, path: str | Path, dpi: int = 110) -> None:
-    """Write ``figure`` to ``path`` and close it (a long run or a sweep worker draws many)."""
-    figure.savefig(path, dpi=dpi)
-    plt.close(figure)
+    """Write ``figure`` to ``path`` (atomically: :func:`~pydem_edu.io.files.atomic_output`) and close it
+    (a long run or a sweep worker draws many)."""
+    from pydem_edu.io.files import atomic_output
+
+    try:
+        with atomic_output(path) as temporary:
+            figure.savefig(temporary, dpi=dpi)
+    finally:
+        plt.close(figure)

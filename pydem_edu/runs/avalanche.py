@@ -24,7 +24,7 @@ roll on a flat bed without losing energy: a few keep rolling for ever); it is cu
 
 The run after release goes through the common driver (:mod:`pydem_edu.runs.driver`): a time series
 row (:class:`AvalancheRow`), Figure 6's snapshot once at t_s (:class:`FlowSnapshot`) and the
-frames are its observers, the rest rule its stop rule.  Ctrl-C saves ``checkpoint.pkl`` (the whole
+frames are its observers, the rest rule its stop rule.  Ctrl-C or SIGTERM saves ``checkpoint.npz`` (the whole
 simulation and the records so far); ``run_avalanche(..., resume=True)`` (``pydem-edu run ...
 --resume``) continues from it, and writes the same ``timeseries.csv`` and ``metrics.json`` as an
 uninterrupted run (bit for bit, the wall times apart).
@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from pydem_edu.errors import SimulationError
-from pydem_edu.io.files import require_directory_path
+from pydem_edu.io.files import require_directory_path, require_writable_directory
 from pydem_edu.measure.deposit import deposit_metrics, front_position, rear_position
 from pydem_edu.measure.flow import SlopeWindow, flow_statistics, particle_view, velocity_profile
 from pydem_edu.runs.driver import (
@@ -56,6 +56,7 @@ from pydem_edu.runs.driver import (
     Once,
     SampledRun,
     TimeSeries,
+    checkpoint_path,
     drive,
     load_checkpoint,
 )
@@ -156,17 +157,19 @@ def run_avalanche(
     out = require_directory_path(out)
     if cache_dir is not None:
         require_directory_path(cache_dir, "packing cache")
-    checkpoint_path = out / "checkpoint.pkl"
+    checkpoint_file = checkpoint_path(out)
+    if checkpoint_file.exists() or not resume:  # (a missing checkpoint: load_checkpoint says so below)
+        require_writable_directory(out)  # refused now, not after the run
     started = wallclock.perf_counter()
     if resume:
-        saved = load_checkpoint(checkpoint_path, scenario, CHECKPOINT_EXTRA)
+        saved = load_checkpoint(checkpoint_file, scenario, CHECKPOINT_EXTRA)
         prepared, wall_prepare, initial_centre = (saved[key] for key in CHECKPOINT_EXTRA)
         run, observers, stop_rules = saved["run"], saved["observers"], saved["stop_rules"]
         log_line(f"resuming {scenario.name} at t = {run.time:.2f} s after release")
     else:
         log = log_line if progress else None
         t0 = wallclock.perf_counter()
-        packing = pack(scenario, cache_dir=cache_dir, progress=None)
+        packing = pack(scenario, cache_dir=cache_dir, progress=None, log=log)
         if log:
             log(f"{scenario.name}: REDF packing of {len(packing)} type-{scenario.particle_type} particles, porosity "
                 f"{packing.porosity:.3f}, boundary pressure {packing.pressure:.3g} Pa ({packing.wall_time:.1f} s)")
@@ -191,9 +194,8 @@ def run_avalanche(
                      Once(scenario.flow_time, FlowSnapshot(window, mean_diameter)), Frames(scenario.frame_interval)]
         stop_rules = [AtRest(rest_rule(scenario, mean_diameter))]
 
-    checkpoint = Checkpoint(checkpoint_path, scenario, {"prepared": prepared, "wall_prepare": wall_prepare,
-                                              "initial_centre": initial_centre},
-                            resume_command=f"pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
+    checkpoint = Checkpoint(checkpoint_file, scenario, {"prepared": prepared, "wall_prepare": wall_prepare,
+                                              "initial_centre": initial_centre})
     try:
         drive(run, observers, stop_rules, progress=progress, checkpoint=checkpoint)
     except SimulationError as error:
@@ -207,7 +209,7 @@ def run_avalanche(
     metrics = _metrics(prepared, run, snapshot, series_observer.row.mean_diameter, initial_centre, wall_prepare)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
     _write_outputs(prepared, run, snapshot, metrics, out, vtk=vtk, animation=animation, figures=figures)
-    checkpoint_path.unlink(missing_ok=True)
+    checkpoint_file.unlink(missing_ok=True)
     (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
 

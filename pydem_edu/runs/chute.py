@@ -35,7 +35,7 @@ import numpy as np
 
 from pydem_edu.damping import NoDamping
 from pydem_edu.errors import SimulationError
-from pydem_edu.io.files import require_directory_path
+from pydem_edu.io.files import require_directory_path, require_writable_directory
 from pydem_edu.measure.deposit import front_position, rear_position
 from pydem_edu.measure.flow import particle_view
 from pydem_edu.packing.redf import Packing
@@ -45,6 +45,7 @@ from pydem_edu.runs.driver import (
     Frames,
     SampledRun,
     TimeSeries,
+    checkpoint_path,
     drive,
     load_checkpoint,
 )
@@ -127,14 +128,16 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
     """Run ``scenario`` to rest and write its outputs into ``out`` (which must exist); returns the metrics.
 
     The run after release goes through the common driver (:mod:`pydem_edu.runs.driver`): Ctrl-C
-    saves ``checkpoint.pkl``, and ``resume=True`` (``pydem-edu run ... --resume``) continues it."""
+    saves ``checkpoint.npz``, and ``resume=True`` (``pydem-edu run ... --resume``) continues it."""
     out = require_directory_path(out)
     if cache_dir is not None:
         require_directory_path(cache_dir, "packing cache")
-    checkpoint_path = out / "checkpoint.pkl"
+    checkpoint_file = checkpoint_path(out)
+    if checkpoint_file.exists() or not resume:  # (a missing checkpoint: load_checkpoint says so below)
+        require_writable_directory(out)  # refused now, not after the run
     started = wallclock.perf_counter()
     if resume:
-        saved = load_checkpoint(checkpoint_path, scenario, CHECKPOINT_EXTRA)
+        saved = load_checkpoint(checkpoint_file, scenario, CHECKPOINT_EXTRA)
         packing, initial, settle_time, wall_prepare = (saved[k] for k in CHECKPOINT_EXTRA)
         run, observers, stop_rules = saved["run"], saved["observers"], saved["stop_rules"]
         log_line(f"resuming {scenario.name} at t = {run.time:.3f} s after release")
@@ -165,9 +168,8 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
         observers = [TimeSeries(ChuteRow(scenario.mean_diameter)), Frames(scenario.frame_interval)]
         stop_rules = [AtRest(chute_rest_rule(scenario, scenario.mean_diameter))]
 
-    checkpoint = Checkpoint(checkpoint_path, scenario, {"packing": packing, "initial": initial,
-                                              "settle_time": settle_time, "wall_prepare": wall_prepare},
-                            resume_command=f"pydem-edu run {scenario.name} --out {out} --resume  (same scenario options)")
+    checkpoint = Checkpoint(checkpoint_file, scenario, {"packing": packing, "initial": initial,
+                                              "settle_time": settle_time, "wall_prepare": wall_prepare})
     sim = run.sim
     try:
         drive(run, observers, stop_rules, progress=progress, checkpoint=checkpoint)
@@ -179,7 +181,7 @@ def run_chute(scenario: ChuteScenario, out: str | Path, *, cache_dir: str | Path
     metrics = _metrics(sim, scenario, run, packing, initial, settle_time, wall_prepare, run.wall_run)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
     _write_outputs(sim, scenario, run, metrics, out, vtk=vtk, animation=animation, figures=figures)
-    checkpoint_path.unlink(missing_ok=True)
+    checkpoint_file.unlink(missing_ok=True)
     (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
     return metrics
 

@@ -14,30 +14,30 @@ At each sample (the first at release, then every ``sample_steps`` steps, schedul
 each observer is called in order with the run, then each stop rule; the first rule that returns a
 reason ends the run, and ``max_duration`` after release ends it otherwise.  Observers keep what
 they record in themselves or in ``run.series`` / ``run.frames``; they are plain objects of
-module-level classes, so a checkpoint can pickle them with the simulation.
+module-level classes of pydem-edu, so a checkpoint can save them with the simulation.
 
-Ctrl-C (SIGINT) is deferred (:class:`DeferredCtrlC`): the run stops where the simulation is whole,
-at ``Simulation.run``'s next check (every 100 steps) or after the sample being taken, and the
-:class:`Checkpoint` is written (the run, its observers and rules, and whatever the kind adds).
-:func:`load_checkpoint` reads it back; because samples are scheduled by step number, the resumed run takes
-the same samples at the same steps as an uninterrupted one, and writes the same files bit for bit.
+Ctrl-C (SIGINT) and SIGTERM (a batch scheduler's stop) are deferred
+(:class:`~pydem_edu.runs.interrupts.DeferredInterrupts`): the run stops where the simulation is
+whole, at ``Simulation.run``'s next check (every 100 steps) or after the sample being taken, and
+the :class:`Checkpoint` is written (the run, its observers and rules, and whatever the kind adds)
+as data, never as a pickle (:mod:`pydem_edu.io.object_graph`: no file can run code when read).
+:func:`load_checkpoint` reads it back, checking its checksum; because samples are scheduled by step
+number, the resumed run takes the same samples at the same steps as an uninterrupted one, and
+writes the same files bit for bit.
 """
 
 from __future__ import annotations
 
-import os
-import pickle
-import signal
-import threading
 import time as wallclock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 from typing import Protocol
 
 from pydem_edu.errors import InputError, InputFileError, SimulationError
+from pydem_edu.io.object_graph import load_object_graph, save_object_graph
 from pydem_edu.progress import ProgressBar
+from pydem_edu.runs.interrupts import DeferredInterrupts
 from pydem_edu.runs.outputs import log_line, new_frames, take_frame
 from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.simulation import Simulation
@@ -45,10 +45,19 @@ from pydem_edu.simulation import Simulation
 #: what a checkpoint file holds, besides the kind's own entries
 CHECKPOINT_KEYS = ("run", "observers", "stop_rules", "scenario", "layout")
 
-#: the layout of the objects a checkpoint pickles (the Simulation's stages and their attributes); a
+#: the layout of the objects a checkpoint holds (the Simulation's stages and their attributes); a
 #: checkpoint of another layout is refused by name, instead of failing in the middle of the resumed
-#: run.  2: the Simulation composed of the stages of ``pydem_edu/stages/`` (2026-12-22).
-CHECKPOINT_LAYOUT = 2
+#: run.  2: the Simulation composed of the stages of ``pydem_edu/stages/`` (2026-12-22); 3: the
+#: same objects saved as data (:mod:`pydem_edu.io.object_graph`), no longer as a pickle.
+CHECKPOINT_LAYOUT = 3
+
+#: a run's checkpoint in its output directory, and the pickle earlier versions wrote there (never read)
+CHECKPOINT_FILE, PICKLED_CHECKPOINT_FILE = "checkpoint.npz", "checkpoint.pkl"
+
+
+def checkpoint_path(out: Path) -> Path:
+    """Where a run writing into ``out`` keeps its checkpoint."""
+    return Path(out) / CHECKPOINT_FILE
 
 
 @dataclass
@@ -160,96 +169,53 @@ class AtRest:
         return "at rest" if self.rule(run.series) else None
 
 
-class DeferredCtrlC:
-    """Ctrl-C (SIGINT) remembered instead of raised at once, while the ``with`` block runs.
-
-    Python raises KeyboardInterrupt wherever the main thread is when the signal arrives: most
-    often just as a call of the compiled steps returns, which has advanced the bodies in place
-    while the clock, the step count, the contact history and the energy ledger are still to be
-    updated.  A checkpoint of that simulation would resume from a state no run passes through.
-    Here Ctrl-C only sets ``requested``; the loop asks it every ``check_every`` steps
-    (:meth:`stop_requested`, the ``until`` of ``Simulation.run``) and after each sample, and
-    raises KeyboardInterrupt itself there.
-
-    The handler is installed only in the main thread (the one Python delivers signals to) and
-    only over Python's default one: a process that ignores SIGINT, or handles it its own way,
-    keeps doing so.
-    """
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._previous_handler = None
-
-    def __enter__(self) -> DeferredCtrlC:
-        if (threading.current_thread() is threading.main_thread()
-                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
-            self._previous_handler = signal.signal(signal.SIGINT, self._remember)
-        return self
-
-    def __exit__(self, *exception: object) -> None:
-        if self._previous_handler is not None:
-            signal.signal(signal.SIGINT, self._previous_handler)
-            self._previous_handler = None
-
-    def _remember(self, signal_number: int, frame: FrameType | None) -> None:
-        self.requested = True
-
-    def stop_requested(self, sim: Simulation) -> bool:
-        """True once Ctrl-C was pressed (for ``Simulation.run(until=...)``)."""
-        return self.requested
-
-
 @dataclass
 class Checkpoint:
-    """Where Ctrl-C saves a run, the ``scenario`` it runs (a resumed run must ask for the same), what
-    else to save with it (``extra``: the kind's prepared state, any picklable values), and the
-    command that resumes it (for the message)."""
+    """Where a stop signal saves a run, the ``scenario`` it runs (a resumed run must ask for the same)
+    and what else to save with it (``extra``: the kind's prepared state; pydem-edu objects, arrays and
+    plain values, :mod:`pydem_edu.io.object_graph`)."""
 
     path: Path
     scenario: object
     extra: dict = field(default_factory=dict)
-    resume_command: str = ""
 
     def save(self, run: SampledRun, observers: Sequence[Observer], stop_rules: Sequence[StopRule]) -> None:
-        temporary = Path(f"{self.path}.tmp")
-        with open(temporary, "wb") as handle:
-            pickle.dump({"run": run, "observers": list(observers), "stop_rules": list(stop_rules),
-                         "scenario": self.scenario, "layout": CHECKPOINT_LAYOUT, **self.extra}, handle)
-        os.replace(temporary, self.path)
+        """Write the checkpoint as data (never a pickle), atomically: the file is whole or absent."""
+        save_object_graph(self.path, {"run": run, "observers": list(observers), "stop_rules": list(stop_rules),
+                                      "scenario": self.scenario, "layout": CHECKPOINT_LAYOUT, **self.extra})
 
 
 def drive(run: SampledRun, observers: Sequence[Observer], stop_rules: Sequence[StopRule] = (), *,
           progress: bool = True, checkpoint: Checkpoint | None = None) -> None:
     """Advance ``run`` sample by sample until a stop rule or ``max_duration`` ends it (module docstring).
 
-    On Ctrl-C the checkpoint (if any) is written and KeyboardInterrupt raised again; on a
-    SimulationError the progress bar is closed and the error raised again (the run keeps what it
-    recorded, for the kind to write).  At the end, each observer's ``finish(run)`` is called if it
-    has one.
+    On Ctrl-C or SIGTERM the checkpoint (if any) is written and
+    :class:`~pydem_edu.runs.interrupts.RunInterrupted` (a KeyboardInterrupt) raised; if the
+    checkpoint cannot be written (a full disk) one line says so and the interrupt is raised all
+    the same.  On a SimulationError the progress bar is closed and the error raised again (the run
+    keeps what it recorded, for the kind to write).  At the end, each observer's ``finish(run)``
+    is called if it has one.
     """
     sim = run.sim
     total_steps = round(run.max_duration / sim.dt)
     bar = ProgressBar(sim, total_steps) if progress else None
     started = wallclock.perf_counter()
     try:
-        with DeferredCtrlC() as ctrl_c:
+        with DeferredInterrupts() as interrupts:
             while not run.stop_reason:  # a checkpoint taken at the last sample has it already
                 # resumed: the rest of the interrupted interval (none if its sample is still to be taken)
                 steps_to_sample = run.next_sample_step - sim.step_count
                 if steps_to_sample > 0:
-                    sim.run(steps=steps_to_sample, until=ctrl_c.stop_requested)
-                if sim.step_count == run.next_sample_step:  # not stopped short by Ctrl-C
+                    sim.run(steps=steps_to_sample, until=interrupts.stop_requested)
+                if sim.step_count == run.next_sample_step:  # not stopped short by a signal
                     _take_sample(run, observers, stop_rules)
                     if bar is not None:
                         bar.update(run.steps_since_release(), run.wall_run + wallclock.perf_counter() - started)
-                if ctrl_c.requested:
-                    raise KeyboardInterrupt
-    except KeyboardInterrupt:
+                interrupts.raise_if_requested()
+    except KeyboardInterrupt as interrupt:
         run.wall_run += wallclock.perf_counter() - started
         if checkpoint is not None:
-            checkpoint.save(run, observers, stop_rules)
-            log_line(f"\ninterrupted at t = {run.time:.2f} s after release; state saved in {checkpoint.path}.\n"
-                     + (f"resume with: {checkpoint.resume_command}" if checkpoint.resume_command else ""))
+            _save_on_interrupt(checkpoint, run, observers, stop_rules, interrupt)
         raise
     except SimulationError:
         run.wall_run += wallclock.perf_counter() - started
@@ -263,6 +229,19 @@ def drive(run: SampledRun, observers: Sequence[Observer], stop_rules: Sequence[S
         finish = getattr(observer, "finish", None)
         if finish is not None:
             finish(run)
+
+
+def _save_on_interrupt(checkpoint: Checkpoint, run: SampledRun, observers: Sequence[Observer],
+                       stop_rules: Sequence[StopRule], interrupt: KeyboardInterrupt) -> None:
+    """The checkpoint of an interrupted run, and one line saying where it is (or why it is not)."""
+    what = f"\ninterrupted ({interrupt.args[0] if interrupt.args else 'SIGINT'}) at t = {run.time:.2f} s after release"
+    try:
+        checkpoint.save(run, observers, stop_rules)
+    except OSError as error:
+        log_line(f"{what}; the checkpoint could not be written ({checkpoint.path}: {error.strerror or error}): "
+                 "the run cannot be resumed")
+        return
+    log_line(f"{what}; state saved in {checkpoint.path} (resume: the same command with --resume)")
 
 
 def _take_sample(run: SampledRun, observers: Sequence[Observer], stop_rules: Sequence[StopRule]) -> None:
@@ -280,21 +259,18 @@ def _take_sample(run: SampledRun, observers: Sequence[Observer], stop_rules: Seq
 
 def load_checkpoint(path: Path, scenario: object | None = None, extra_keys: Sequence[str] = ()) -> dict:
     """The contents of a checkpoint written by :func:`drive` (``run``, ``observers``, ``stop_rules``,
-    ``scenario`` and the kind's ``extra_keys``); InputFileError naming the file if it is not one,
-    InputError naming the differing fields if its scenario is not ``scenario`` (when given)."""
+    ``scenario`` and the kind's ``extra_keys``); InputFileError naming the file if it is not one (or
+    is damaged: its checksum), InputError naming the differing fields if its scenario is not
+    ``scenario`` (when given).  A pickled checkpoint of an earlier version beside it is never read."""
     path = Path(path)
     if not path.exists():
+        pickled = path.with_name(PICKLED_CHECKPOINT_FILE)
+        if pickled.exists():
+            raise InputFileError(f"{pickled} is a checkpoint of an earlier pydem-edu, in Python's pickle format, which "
+                                 "can run code when it is read; it is not read: run without --resume (and with "
+                                 "--overwrite) to start again")
         raise FileNotFoundError(f"no checkpoint to resume from: {path} does not exist")
-    data = path.read_bytes()
-    # a pickle of protocol >= 2 starts with PROTO (0x80) and ends with STOP ("."): garbage and truncated files do not
-    if not (data[:1] == b"\x80" and data.endswith(b".")):
-        raise InputFileError(f"{path} is not a pydem-edu checkpoint (or was cut short): run without --resume "
-                             "(and with --overwrite) to start again")
-    try:
-        saved = pickle.loads(data)
-    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError) as error:
-        raise InputFileError(f"{path} cannot be read as a checkpoint ({type(error).__name__}: {error}; written by "
-                             "another version of pydem-edu?): run without --resume to start again") from None
+    saved = load_object_graph(path, what="checkpoint", advice="run without --resume (and with --overwrite) to start again")
     needed = set(CHECKPOINT_KEYS) | set(extra_keys)
     if isinstance(saved, dict) and "run" in saved and saved.get("layout") != CHECKPOINT_LAYOUT:
         raise InputFileError(f"{path} was written by another version of pydem-edu (checkpoint layout "
@@ -303,10 +279,13 @@ def load_checkpoint(path: Path, scenario: object | None = None, extra_keys: Sequ
     if not isinstance(saved, dict) or not needed <= set(saved):
         raise InputFileError(f"{path} is not a pydem-edu checkpoint of this kind of run (or was written by an "
                              "earlier version of pydem-edu): run without --resume to start again")
-    if not isinstance(saved["run"], SampledRun):
-        raise InputFileError(f"{path} was written by an earlier version of pydem-edu: run without --resume to start "
-                             "again")
+    if not isinstance(saved["run"], SampledRun) or not isinstance(saved["run"].sim, Simulation):
+        raise InputFileError(f"{path} is not a pydem-edu checkpoint (its run is not a run): run without --resume to "
+                             "start again")
     if scenario is not None:
+        if type(saved["scenario"]) is not type(scenario):
+            raise InputFileError(f"{path} holds a {type(saved['scenario']).__name__}, not this run's "
+                                 f"{type(scenario).__name__}: run without --resume, or with the same scenario")
         _check_same_scenario(path, saved["scenario"], scenario)
     return saved
 

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pydem_edu.errors import OutputError
 from pydem_edu.simulation import Simulation
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -63,10 +64,11 @@ def machine() -> dict[str, object]:
 def write_final_state(out: Path, sim: Simulation, frames: dict[str, list], release_time: float) -> None:
     """``final_state.npz``: the discs' centres, radii, particle index and the last frame's velocities,
     and the time after release; written to a temporary file first, so it is never half written."""
-    tmp = out / ".final_state.tmp.npz"
-    np.savez_compressed(tmp, centres=sim.disc_positions, radii=sim.discs.radius, particle=particle_index(sim),
-                        velocities=frames["velocities"][-1], time_after_release=sim.time - release_time)
-    os.replace(tmp, out / "final_state.npz")
+    from pydem_edu.io.files import atomic_output
+
+    with atomic_output(out / "final_state.npz") as temporary:
+        np.savez_compressed(temporary, centres=sim.disc_positions, radii=sim.discs.radius, particle=particle_index(sim),
+                            velocities=frames["velocities"][-1], time_after_release=sim.time - release_time)
 
 
 def particle_index(sim: Simulation) -> np.ndarray:
@@ -97,29 +99,77 @@ def write_run_outputs(out: Path, run: SampledRun, metrics: dict, *, vtk: bool,
                       tables: Mapping[str, dict] | None = None,
                       figures: Mapping[str, Callable[[], Figure]] | None = None,
                       animation: AnimationView | None = None) -> None:
-    """Every file of a finished run, in one order: ``timeseries.csv``, the kind's other ``tables``
-    (file name -> columns), ``final_state.npz``, ``vtk/`` (if ``vtk``), each of ``figures`` (file
-    name -> a function drawing it; called only here, so matplotlib is imported only when asked),
-    the animation (if ``animation``), and ``metrics.json`` last: its presence marks a finished run."""
+    """Every file of a finished run, in one order: first the records, ``timeseries.csv``, the kind's
+    other ``tables`` (file name -> columns), ``final_state.npz`` and ``metrics.json`` (its presence
+    marks a run whose results are complete); then the views, ``vtk/`` (if ``vtk``), each of
+    ``figures`` (file name -> a function drawing it; called only here, so matplotlib is imported
+    only when asked) and the animation (if ``animation``).
+
+    Each file is written atomically (:func:`~pydem_edu.io.files.atomic_output`).  If the machine
+    refuses a write (a full disk, a quota): a record that fails stops the writing; a view that
+    fails does not stop the others; either way :class:`~pydem_edu.errors.OutputError` then names
+    what failed, why, and which files were kept."""
     from pydem_edu.io.files import write_csv, write_json
 
     sim = run.sim
-    write_csv(out / "timeseries.csv", run.series)
-    for name, columns in (tables or {}).items():
-        write_csv(out / name, columns)
-    write_final_state(out, sim, run.frames, run.release_time)
+    records: list[tuple[str, Callable[[], object]]] = [("timeseries.csv", lambda: write_csv(out / "timeseries.csv", run.series))]
+    records += [(name, lambda name=name, columns=columns: write_csv(out / name, columns))
+                for name, columns in (tables or {}).items()]
+    records += [("final_state.npz", lambda: write_final_state(out, sim, run.frames, run.release_time)),
+                ("metrics.json", lambda: write_json(out / "metrics.json", metrics))]
+    views: list[tuple[str, Callable[[], object]]] = []
     if vtk:
-        write_vtk_frames(out, sim, run.frames)
+        views.append(("vtk/", lambda: write_vtk_frames(out, sim, run.frames)))
     if figures:
         from pydem_edu.plot.snapshots import save_figure
 
-        for name, draw in figures.items():
-            save_figure(draw(), out / name, dpi=110)
+        views += [(name, lambda name=name, draw=draw: save_figure(draw(), out / name, dpi=110))
+                  for name, draw in figures.items()]
     if animation is not None:
-        from pydem_edu.plot.animation import write_animation
+        views.append(("animation", lambda: _write_run_animation(out, run, sim, animation)))
+    kept: list[str] = []
+    for name, write in records:
+        try:
+            write()
+        except OSError as error:
+            _refused(error, out, name, kept)
+        kept.append(name)
+    failed: list[tuple[str, OSError]] = []
+    for name, write in views:
+        try:
+            write()
+        except OSError as error:
+            if not _machine_refused(error):
+                raise
+            failed.append((name, error))
+            continue
+        kept.append(name)
+    if failed:
+        reasons = "; ".join(f"{name}: {error.strerror or error}" for name, error in failed)
+        raise OutputError(f"the run's results are complete in {out}/ ({', '.join(kept)}), but not all its views "
+                          f"could be written ({reasons})")
 
-        speeds = [np.hypot(*v.T) for v in run.frames["velocities"]]
-        options = {} if animation.fps is None else {"fps": animation.fps}
-        write_animation(out / "animation", run.frames["time"], run.frames["centres"], sim.discs.radius, speeds,
-                        sim.walls, title=animation.title, xlim=animation.xlim, ylim=animation.ylim, **options)
-    write_json(out / "metrics.json", metrics)
+
+def _machine_refused(error: OSError) -> bool:
+    from pydem_edu.io.files import is_write_refusal
+
+    return is_write_refusal(error)
+
+
+def _refused(error: OSError, out: Path, name: str, kept: list[str]) -> None:
+    """OutputError for a record of the run that could not be written (or the error itself, if it is
+    not the machine refusing a write)."""
+    if not _machine_refused(error):
+        raise error
+    kept_text = f"kept: {', '.join(kept)}" if kept else "nothing was written"
+    raise OutputError(f"{out / name} could not be written ({error.strerror or error}): the run's results are "
+                      f"incomplete ({kept_text}; no metrics.json); free space and run it again") from None
+
+
+def _write_run_animation(out: Path, run: SampledRun, sim: Simulation, animation: AnimationView) -> None:
+    from pydem_edu.plot.animation import write_animation
+
+    speeds = [np.hypot(*v.T) for v in run.frames["velocities"]]
+    options = {} if animation.fps is None else {"fps": animation.fps}
+    write_animation(out / "animation", run.frames["time"], run.frames["centres"], sim.discs.radius, speeds,
+                    sim.walls, title=animation.title, xlim=animation.xlim, ylim=animation.ylim, **options)

@@ -24,6 +24,7 @@ from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.errors import InputError
 from pydem_edu.measure.flow import rms_speed
 from pydem_edu.measure.repose import repose_angle
+from pydem_edu.runs import driver
 from pydem_edu.runs.driver import Checkpoint, SampledRun, TimeSeries, drive, load_checkpoint
 from pydem_edu.runs.outputs import log_line
 from pydem_edu.scenarios.preparation import settle
@@ -91,8 +92,7 @@ def run_repose(scenario: ReposeScenario, log: Callable[[str], None] | None = Non
         observers, stop_rules = [TimeSeries(HeapRow())], [HeapAtRest(scenario.rest_speed)]
     checkpoint = None
     if checkpoint_path is not None:
-        checkpoint = Checkpoint(checkpoint_path, scenario, {"wall_before": wall_before + wallclock.perf_counter() - started},
-                                resume_command=f"pydem-edu run {scenario.name} --out {checkpoint_path.parent} --resume")
+        checkpoint = Checkpoint(checkpoint_path, scenario, {"wall_before": wall_before + wallclock.perf_counter() - started})
     drive(run, observers, stop_rules, progress=False, checkpoint=checkpoint)
     sim = run.sim
     body_y = sim.bodies.position[:, 1]
@@ -205,16 +205,18 @@ def run_heap(scenario: ReposeScenario, out: str | Path, *, cache_dir: str | Path
     Writes ``metrics.json``: ``ours`` (angle_deg, left_deg, right_deg, height_m), ``paper`` (the
     paper's angle, where phi_m is the paper's calibrated value), ``at_rest``, ``stop_reason`` and the
     measurement's details; ``timeseries.csv`` (the pour's rms speed and kinetic energy every 0.01 s);
-    and ``repose.png``.  Ctrl-C during the pour saves ``checkpoint.pkl``; ``resume=True`` continues
+    and ``repose.png``.  Ctrl-C during the pour saves ``checkpoint.npz``; ``resume=True`` continues
     it.  ``cache_dir``, ``vtk`` and ``animation`` are accepted for the common driver signature; a
     heap has no packing cache, VTK frames or animation yet.
     """
     from pydem_edu.io import write_json
-    from pydem_edu.io.files import require_directory_path, write_csv
+    from pydem_edu.io.files import require_directory_path, require_writable_directory, write_csv
 
     out = require_directory_path(out)
-    checkpoint_path = out / "checkpoint.pkl"
-    measurement, heap = run_repose(scenario, log=log_line if progress else None, checkpoint_path=checkpoint_path,
+    checkpoint_file = driver.checkpoint_path(out)
+    if checkpoint_file.exists() or not resume:  # (a missing checkpoint: load_checkpoint says so)
+        require_writable_directory(out)  # refused now, not after the run
+    measurement, heap = run_repose(scenario, log=log_line if progress else None, checkpoint_path=checkpoint_file,
                                    resume=resume)
     write_csv(out / "timeseries.csv", heap.series)
     paper = PAPER_REPOSE[scenario.material]
@@ -229,7 +231,7 @@ def run_heap(scenario: ReposeScenario, out: str | Path, *, cache_dir: str | Path
         "wall_time_s": {"total": measurement["wall_time_s"]},
     }
     write_json(out / "metrics.json", metrics)
-    checkpoint_path.unlink(missing_ok=True)
+    checkpoint_file.unlink(missing_ok=True)
     if figures:
         _heap_figure(heap, measurement["fit"], f"{scenario.name}, phi_m = {scenario.friction_deg:g} deg, "
                      f"seed {scenario.seed}", out / "repose.png")
