@@ -9,8 +9,9 @@
 * each run writes its own directory ``DIR/runs/KEY`` as ``pydem-edu run`` does (without VTK and
   animation); a directory that already holds a ``metrics.json`` is never overwritten (its result
   is taken as it is), one without is an interrupted attempt and is cleared first;
-* workers: ``workers`` local processes (default: the number of cores), or, with ``scheduler``,
-  the workers of the Dask distributed cluster at that address (Dask's own ``Client``; Dask
+* workers: ``workers`` local processes (default: the number of cores), which end with their
+  coordinator however it dies (:mod:`pydem_edu.sweeps.processes`), or, with ``scheduler``, the
+  workers of the Dask distributed cluster at that address (Dask's own ``Client``; Dask
   reschedules the run of a worker that dies, and reports ``KilledWorker`` after
   ``distributed.scheduler.allowed-failures`` deaths, 3 by default);
 * a run that raises is recorded as failed with its error, the others go on; a local worker
@@ -39,6 +40,7 @@ from pathlib import Path
 from pydem_edu.errors import InputError
 from pydem_edu.io.files import make_directory
 from pydem_edu.sweeps.index import SweepIndex
+from pydem_edu.sweeps.processes import end_with_coordinator
 from pydem_edu.sweeps.spec import SweepSpec, load_sweep
 from pydem_edu.validation import require_count
 
@@ -194,6 +196,8 @@ def _run_pool(spec: SweepSpec, index: SweepIndex, out: Path, runs: list[tuple[st
               cache: str, bar: _Progress) -> list[tuple[str, dict]]:
     """Run ``runs`` on one new pool of ``workers`` processes, recording each in the index.
 
+    Each worker is tied to this coordinator (:func:`end_with_coordinator`): it ends when the coordinator dies.
+
     Returns the runs lost because the pool broke (a worker process died), in the order of ``runs``.
     """
     for key, _ in runs:  # interrupted attempts, cleared first: then a run directory means "started in this pool"
@@ -201,7 +205,8 @@ def _run_pool(spec: SweepSpec, index: SweepIndex, out: Path, runs: list[tuple[st
         if directory.exists() and not (directory / "metrics.json").exists():
             shutil.rmtree(directory)
     lost: list[tuple[str, dict]] = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # the pool is created, used and shut down by this one thread: the parent whose exit the workers watch
+    with ProcessPoolExecutor(max_workers=workers, initializer=end_with_coordinator, initargs=(os.getpid(),)) as pool:
         futures = {}
         for number, (key, fields) in enumerate(runs):
             try:
