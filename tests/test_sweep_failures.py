@@ -6,8 +6,9 @@ kills itself the first time and leaves a marker file) instead of killing at a ra
 * a coordinator killed after a run wrote ``metrics.json`` but before the index recorded it: the
   next invocation takes the finished run as it is (not run again) and records it;
 * a local worker process that dies breaks the process pool: the runs it lost are submitted again,
-  also when it dies while the runs are still being submitted, and a run that kills its worker
-  every time is recorded as failed without taking the other runs with it;
+  also when it dies while the runs are still being submitted (the lost run that had not started
+  goes to a new pool), and a run that kills its worker every time is recorded as failed without
+  taking the other runs with it;
 * a Dask worker that dies during a run: the run is retried and recorded as done.
 
 The local tests replace ``run_avalanche`` by a stand-in of a few milliseconds, patched in this
@@ -62,7 +63,7 @@ def _stand_in_run(log: Path, dies: int, marker: Path | None, submitted: Path | N
     The run of seed ``dies`` ends its worker process with ``os._exit`` instead: only the first
     time when ``marker`` is given (the file then records that it happened), every time otherwise.
     With ``submitted``, it dies only once that file exists (see :func:`_signal_when_submitted`),
-    as a real run of minutes would: after the coordinator has submitted every run to the pool.
+    as a real run of minutes would: after the coordinator has submitted it and waits for it.
     """
 
     def run_avalanche(scenario, out: Path, **options) -> dict:
@@ -92,14 +93,14 @@ def _wait_for(path: Path, timeout: float = 60.0) -> None:
 
 
 def _signal_when_submitted(monkeypatch: pytest.MonkeyPatch, submitted: Path) -> None:
-    """Create ``submitted`` whenever the local runner has submitted a pool's runs and starts waiting for them."""
-    waiting_for_results = runner.local_as_completed
+    """Create ``submitted`` whenever the local runner has submitted its runs and waits for one of them to end."""
+    waiting_for_results = runner.local_wait
 
-    def as_completed(futures, *args, **kwargs):
+    def wait(futures, *args, **kwargs):
         submitted.touch()
         return waiting_for_results(futures, *args, **kwargs)
 
-    monkeypatch.setattr(runner, "local_as_completed", as_completed)
+    monkeypatch.setattr(runner, "local_wait", wait)
 
 
 def _assert_all_done_with_their_own_metrics(directory: Path, seeds: list[int]) -> None:
@@ -177,7 +178,7 @@ def test_a_worker_that_dies_once_breaks_the_pool_and_every_run_still_ends_done(t
     _signal_when_submitted(monkeypatch, submitted)
     monkeypatch.setattr(pydem_edu.runs.avalanche, "run_avalanche",
                         _stand_in_run(log, dies=0, marker=marker, submitted=submitted))
-    # one worker: seed 0 kills it once the three runs are submitted; seeds 1 and 2, queued behind it, are lost too
+    # one worker: seed 0 kills it once the coordinator waits for it; seeds 1 and 2, claimed one at a time, come after
     assert run_sweep(path, workers=1, progress=False) == {"pending": 0, "running": 0, "done": 3, "failed": 0}
     assert marker.exists()  # the worker did die
     assert _calls(log) == {0: 2, 1: 1, 2: 1}  # seed 0 again (alone) after its death, the lost ones once each
@@ -186,7 +187,11 @@ def test_a_worker_that_dies_once_breaks_the_pool_and_every_run_still_ends_done(t
 
 @needs_fork
 def test_a_worker_that_dies_while_runs_are_still_being_submitted(tmp_path, monkeypatch):
-    """The pool can break before the last run is submitted: ``submit`` itself then raises BrokenProcessPool."""
+    """The pool can break before the next run is submitted: ``submit`` itself then raises BrokenProcessPool.
+
+    That run never started: it goes to a new pool as it is, while the run whose worker died runs
+    again alone.
+    """
 
     class PoolBrokenDuringSubmission(ProcessPoolExecutor):
         """The first pool submits its second run only once its first has ended (here: killed its worker)."""
@@ -210,8 +215,9 @@ def test_a_worker_that_dies_while_runs_are_still_being_submitted(tmp_path, monke
     log, marker = tmp_path / "calls.log", tmp_path / "died-once"
     monkeypatch.setattr(pydem_edu.runs.avalanche, "run_avalanche", _stand_in_run(log, dies=0, marker=marker))
     monkeypatch.setattr(runner, "ProcessPoolExecutor", PoolBrokenDuringSubmission)
-    assert run_sweep(path, workers=1, progress=False) == {"pending": 0, "running": 0, "done": 3, "failed": 0}
-    assert marker.exists() and PoolBrokenDuringSubmission.instances >= 2
+    # two workers: seed 0 is submitted, then seed 1, which waits for seed 0 to kill its worker and finds the pool broken
+    assert run_sweep(path, workers=2, progress=False) == {"pending": 0, "running": 0, "done": 3, "failed": 0}
+    assert marker.exists() and PoolBrokenDuringSubmission.instances == 3  # the first, seed 0 alone, the rest
     assert _calls(log) == {0: 2, 1: 1, 2: 1}
     _assert_all_done_with_their_own_metrics(tmp_path / "sweep", [0, 1, 2])
 

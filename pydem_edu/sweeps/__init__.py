@@ -1,7 +1,8 @@
 """Parameter studies: a sweep file -> many runs on a local pool or a Dask cluster, one SQLite index.
 
-``spec`` reads and validates a sweep file; ``index`` is the SQLite record of every run (written by
-the coordinating process only); ``runner`` executes the missing runs (``pydem-edu sweep``);
+``spec`` reads and validates a sweep file; ``index`` is the SQLite record of every run and of the
+claims by which coordinators on one sweep directory share its runs; ``runner`` executes the
+missing runs (``pydem-edu sweep``); ``processes`` ties local pool workers to their coordinator;
 ``report`` tabulates and plots any metric against any swept parameter (``pydem-edu sweep-report``).
 """
 

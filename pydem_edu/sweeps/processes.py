@@ -22,6 +22,9 @@ coordinator with two guards:
 Either way the run the worker had is left as an interrupted attempt (a run directory without a
 ``metrics.json``), which the next coordinator clears and runs again.  On Windows neither guard
 exists (no ``prctl``; an orphan keeps its parent's pid): a worker there may outlive its coordinator.
+
+:func:`process_alive` is what the claims in the index (:mod:`pydem_edu.sweeps.index`) use to see
+that a coordinator on this host is gone, without waiting for its lease to lapse.
 """
 
 from __future__ import annotations

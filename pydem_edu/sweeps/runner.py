@@ -3,9 +3,13 @@
 ``run_sweep(path)`` (``pydem-edu sweep FILE.toml``):
 
 * reads and validates the sweep file (:mod:`pydem_edu.sweeps.spec`) before anything runs;
-* registers every run in ``DIR/index.sqlite`` (:mod:`pydem_edu.sweeps.index`, written here only)
-  and runs the ones that are missing: not done, or done but without their ``metrics.json``;
-  failed runs are run again only with ``retry_failed``;
+* registers every run in ``DIR/index.sqlite`` (:mod:`pydem_edu.sweeps.index`) and runs the ones
+  that are missing: not done, or done but without their ``metrics.json``; failed runs are run
+  again only with ``retry_failed`` (once: not again after another coordinator has retried them);
+* claims each run in the index just before running it, one at a time as its workers come free
+  (a lease naming this process and host, :class:`_Claims`): coordinators started on one sweep
+  directory share its runs and never run one twice.  One that finds nothing left to claim waits
+  for the runs the others hold, and takes over those whose coordinator dies;
 * each run writes its own directory ``DIR/runs/KEY`` as ``pydem-edu run`` does (without VTK and
   animation); a directory that already holds a ``metrics.json`` is never overwritten (its result
   is taken as it is), one without is an interrupted attempt and is cleared first;
@@ -27,22 +31,33 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 import shutil
 import sys
 import time as wallclock
 import traceback
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures import as_completed as local_as_completed
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
+from concurrent.futures import wait as local_wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
 from pydem_edu.errors import InputError
 from pydem_edu.io.files import make_directory
-from pydem_edu.sweeps.index import SweepIndex
+from pydem_edu.sweeps.index import LEASE_S, Coordinator, SweepIndex
 from pydem_edu.sweeps.processes import end_with_coordinator
 from pydem_edu.sweeps.spec import SweepSpec, load_sweep
 from pydem_edu.validation import require_count
+
+#: how often a coordinator renews the leases of the runs it holds [s] (a sixth of the lease)
+RENEW_INTERVAL_S = LEASE_S / 6
+
+#: how often a coordinator with nothing left to claim looks whether the others' runs have ended [s]
+WAIT_POLL_S = 1.0
+
+#: a run to execute: its key and its scenario's fields
+Run = tuple[str, dict]
 
 
 def summarize(metrics: dict) -> dict:
@@ -114,11 +129,73 @@ def _error_text(error: BaseException) -> str:
     return "".join(lines).strip()
 
 
+class _Claims:
+    """This coordinator's side of the claims in the index (:mod:`pydem_edu.sweeps.index`).
+
+    Built once per ``run_sweep``: it registers the sweep's runs, reopens those recorded done whose
+    ``metrics.json`` is gone, and notes the failed runs' attempts (with ``retry_failed``).  Then
+    :meth:`next` claims one run at a time, :meth:`keep_alive` renews the leases, and
+    :meth:`next_or_wait` waits for the runs other coordinators hold.
+    """
+
+    def __init__(self, spec: SweepSpec, index: SweepIndex, out: Path, retry_failed: bool) -> None:
+        self.spec, self.index = spec, index
+        self.me = Coordinator.this_process()
+        self.params: dict[str, dict] = {}  # key -> the run's swept values, in the sweep file's order
+        for position, params in enumerate(spec.runs):
+            key = spec.key(params)
+            index.add(key, position, params, f"runs/{key}")
+            self.params[key] = params
+        self.position = {key: number for number, key in enumerate(self.params)}
+        for row in index.rows():
+            if row["key"] in self.params and row["status"] == "done" and not (out / row["directory"] / "metrics.json").exists():
+                index.reopen(row["key"])
+        self.retry = index.failed_attempts() if retry_failed else {}
+        self.renewed = wallclock.monotonic()
+
+    def next(self) -> Run | None:
+        """Claim the next run to do (the first, in the sweep file's order); None when none is left unclaimed."""
+        row = self.index.claim_next(self.me, self.params, self.retry)
+        if row is None:
+            return None
+        return row["key"], asdict(self.spec.scenario(self.params[row["key"]]))
+
+    def keep_alive(self) -> None:
+        """Renew the leases of the runs this coordinator holds, once RENEW_INTERVAL_S has passed since the last time."""
+        if wallclock.monotonic() - self.renewed >= RENEW_INTERVAL_S:
+            self.index.renew(self.me)
+            self.renewed = wallclock.monotonic()
+
+    def next_or_wait(self, bar: _Progress) -> Run | None:
+        """The next run to do; when other coordinators hold every run left, wait for them.
+
+        Returns None once no other coordinator holds any of this sweep's runs (they ended, done or
+        failed), or a run as soon as one comes free (its coordinator died: the claim is taken over).
+        """
+        told = False
+        while (run := self.next()) is None:
+            others = self.index.held_elsewhere(self.me, self.params)
+            if not others:
+                return None
+            if not told:
+                holders = ", ".join(sorted({f"pid {row['claim_pid']} on {row['claim_host']}" for row in others}))
+                bar.note(f"{len(others)} run(s) are running in another coordinator ({holders}): waiting for them")
+                told = True
+            bar.show(self.index.counts(), len(others))
+            wallclock.sleep(WAIT_POLL_S)
+        return run
+
+    def in_file_order(self, runs: list[Run]) -> list[Run]:
+        return sorted(runs, key=lambda run: self.position[run[0]])
+
+
 def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False, progress: bool = True) -> dict[str, int]:
     """Run the missing runs of the sweep file ``path`` into ``out`` (default: the file's name without .toml).
 
-    Returns the index's final counts by status.
+    Another coordinator may work on the same ``out`` at the same time: the two share the runs
+    (module docstring).  Returns the index's final counts by status, once no run of the sweep is
+    running anywhere.
     """
     if workers is not None:
         require_count("workers", workers)
@@ -127,35 +204,19 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
     make_directory(out, "sweep directory")
     (out / "runs").mkdir(exist_ok=True)
     index = SweepIndex(out)
+    claims = None
     try:
         index.record_start(spec.source)
-        todo = _missing_runs(spec, index, out, retry_failed)
+        claims = _Claims(spec, index, out, retry_failed)
         if scheduler:
-            _run_on_dask(spec, index, out, todo, scheduler, progress)
+            _run_on_dask(spec, index, claims, out, scheduler, progress)
         else:
-            _run_locally(spec, index, out, todo, workers or os.cpu_count() or 1, progress)
+            _run_locally(spec, index, claims, out, workers or os.cpu_count() or 1, progress)
         return index.counts()
     finally:
+        if claims is not None:  # stopped by an error or Ctrl-C: the runs it held are free for the next coordinator
+            index.release(claims.me)
         index.close()
-
-
-def _missing_runs(spec: SweepSpec, index: SweepIndex, out: Path, retry_failed: bool) -> list[tuple[str, dict]]:
-    keys = []
-    for position, params in enumerate(spec.runs):
-        key = spec.key(params)
-        index.add(key, position, params, f"runs/{key}")
-        keys.append(key)
-    rows = {row["key"]: row for row in index.rows()}
-    todo = []
-    for key in keys:
-        row = rows[key]
-        finished = (out / row["directory"] / "metrics.json").exists()
-        if row["status"] == "done" and finished:
-            continue
-        if row["status"] == "failed" and not retry_failed:
-            continue
-        todo.append((key, asdict(spec.scenario(row["params"]))))
-    return todo
 
 
 def _record(index: SweepIndex, key: str, result: dict, bar: _Progress) -> None:
@@ -164,103 +225,145 @@ def _record(index: SweepIndex, key: str, result: dict, bar: _Progress) -> None:
         bar.finished_walls.append(result["wall_s"])
 
 
-def _run_locally(spec: SweepSpec, index: SweepIndex, out: Path, todo: list[tuple[str, dict]], workers: int,
-                 progress: bool) -> None:
-    """Run ``todo`` on pools of ``workers`` local processes, and go on when a worker process dies.
+def _clear_interrupted_attempt(directory: Path) -> None:
+    """Remove a run directory without a metrics.json (then a run directory means "started in this pool")."""
+    if directory.exists() and not (directory / "metrics.json").exists():
+        shutil.rmtree(directory)
+
+
+def _run_locally(spec: SweepSpec, index: SweepIndex, claims: _Claims, out: Path, workers: int, progress: bool) -> None:
+    """Run the runs this coordinator claims on pools of ``workers`` local processes, and go on when a worker dies.
 
     A worker that dies (a crash in compiled code, the out-of-memory killer) breaks its whole pool:
     every run not finished there reports BrokenProcessPool, without saying which run killed it.
     The lost runs that had not started (no run directory yet) go to a new pool as they are; the
     ones that had started are suspects, and each runs once more alone, in a pool of one worker.
     A suspect whose lone worker dies too is recorded as failed; the others of the sweep go on.
+    The lost runs stay claimed by this coordinator throughout.  Once nothing is left to claim,
+    the coordinator waits for the runs other coordinators hold (:meth:`_Claims.next_or_wait`).
     """
     bar = _Progress(len(spec.runs), workers, progress)
     cache = str(out / "packings")
-    queue = list(todo)
-    while queue:
-        lost = _run_pool(spec, index, out, queue, workers, cache, bar)
+    held: list[Run] = []  # claimed here, to be run first by the next pool
+    while True:
+        lost = _run_pool(spec, index, claims, out, held, workers, cache, bar, claim_more=True)
         started = [run for run in lost if (out / "runs" / run[0]).exists()]
         suspects = started or lost  # none had started (a worker died between runs): each is tried alone
         if lost:
             bar.note(f"a worker process died: {len(suspects)} run(s) that had started run again one at a time, "
                      f"{len(lost) - len(suspects)} go to a new pool")
-        for key, fields in suspects:
-            if _run_pool(spec, index, out, [(key, fields)], 1, cache, bar):
-                index.set_failed(key, "its worker process died during the run, also when it ran alone "
-                                      "(BrokenProcessPool)")
-        queue = [run for run in lost if run not in suspects]
+        for run in suspects:
+            if _run_pool(spec, index, claims, out, [run], 1, cache, bar, claim_more=False):
+                index.set_failed(run[0], "its worker process died during the run, also when it ran alone "
+                                         "(BrokenProcessPool)")
+        held = [run for run in lost if run not in suspects]
+        if not held:
+            run = claims.next_or_wait(bar)
+            if run is None:
+                break
+            held = [run]
     bar.close()
 
 
-def _run_pool(spec: SweepSpec, index: SweepIndex, out: Path, runs: list[tuple[str, dict]], workers: int,
-              cache: str, bar: _Progress) -> list[tuple[str, dict]]:
-    """Run ``runs`` on one new pool of ``workers`` processes, recording each in the index.
+def _run_pool(spec: SweepSpec, index: SweepIndex, claims: _Claims, out: Path, runs: list[Run], workers: int,
+              cache: str, bar: _Progress, claim_more: bool) -> list[Run]:
+    """Run ``runs`` (claimed already) and, with ``claim_more``, the runs claimed next, on one new pool.
 
-    Each worker is tied to this coordinator (:func:`end_with_coordinator`): it ends when the coordinator dies.
-
-    Returns the runs lost because the pool broke (a worker process died), in the order of ``runs``.
+    The pool has ``workers`` processes, each tied to this coordinator (:func:`end_with_coordinator`),
+    and holds at most ``workers`` runs at a time: a run is claimed only when a worker is free for
+    it, so another coordinator on the same sweep gets the rest.  Each result is recorded in the
+    index; the leases are renewed while the runs go on.  Returns the runs lost because the pool
+    broke (a worker process died), in the sweep file's order.
     """
-    for key, _ in runs:  # interrupted attempts, cleared first: then a run directory means "started in this pool"
-        directory = out / "runs" / key
-        if directory.exists() and not (directory / "metrics.json").exists():
-            shutil.rmtree(directory)
-    lost: list[tuple[str, dict]] = []
+    waiting = deque(runs)  # claimed, not submitted yet
+    in_flight: dict[Future, Run] = {}
+    lost: list[Run] = []
+    broken = False
     # the pool is created, used and shut down by this one thread: the parent whose exit the workers watch
     with ProcessPoolExecutor(max_workers=workers, initializer=end_with_coordinator, initargs=(os.getpid(),)) as pool:
-        futures = {}
-        for number, (key, fields) in enumerate(runs):
-            try:
-                future = pool.submit(execute_run, spec.kind, fields, str(out / "runs" / key), cache)
-            except BrokenProcessPool:  # a worker died before every run was submitted
-                lost.extend(runs[number:])
+        while True:
+            while not broken and len(in_flight) < workers:
+                if waiting:
+                    run = waiting.popleft()
+                else:
+                    run = claims.next() if claim_more else None
+                if run is None:
+                    break
+                key, fields = run
+                _clear_interrupted_attempt(out / "runs" / key)
+                try:
+                    future = pool.submit(execute_run, spec.kind, fields, str(out / "runs" / key), cache)
+                except BrokenProcessPool:  # a worker died while runs were still being submitted
+                    lost.append(run)
+                    broken = True
+                    break
+                index.set_running(key)
+                in_flight[future] = run
+            if not in_flight:
                 break
-            index.set_running(key)
-            futures[future] = (key, fields)
-        running = len(futures)
-        bar.show(index.counts(), running)
-        for future in local_as_completed(futures):
-            key, fields = futures[future]
-            running -= 1
-            try:
-                _record(index, key, future.result(), bar)
-            except BrokenProcessPool:
-                lost.append((key, fields))
-            except Exception as error:  # the run's own error: recorded, the others go on
-                index.set_failed(key, _error_text(error))
-            bar.show(index.counts(), running)
-    order = {key: number for number, (key, _) in enumerate(runs)}
-    return sorted(lost, key=lambda run: order[run[0]])
+            bar.show(index.counts(), len(in_flight))
+            finished, _ = local_wait(in_flight, timeout=RENEW_INTERVAL_S, return_when=FIRST_COMPLETED)
+            claims.keep_alive()
+            for future in finished:
+                run = in_flight.pop(future)
+                try:
+                    _record(index, run[0], future.result(), bar)
+                except BrokenProcessPool:
+                    lost.append(run)
+                    broken = True
+                except Exception as error:  # the run's own error: recorded, the others go on
+                    index.set_failed(run[0], _error_text(error))
+            bar.show(index.counts(), len(in_flight))
+    return claims.in_file_order(lost + list(waiting))  # with the runs never submitted
 
 
-def _run_on_dask(spec: SweepSpec, index: SweepIndex, out: Path, todo: list[tuple[str, dict]], scheduler: str,
-                 progress: bool) -> None:
-    from distributed import Client, as_completed
+def _run_on_dask(spec: SweepSpec, index: SweepIndex, claims: _Claims, out: Path, scheduler: str, progress: bool) -> None:
+    """Run the runs this coordinator claims on the Dask cluster at ``scheduler``, as many at a time as it has threads."""
+    from distributed import Client
 
     try:
         client = Client(scheduler, timeout="30s")
     except (OSError, ValueError) as error:  # no scheduler there, or not an address
         raise InputError(f"scheduler = {scheduler!r}: cannot connect to a Dask scheduler there ({error})") from None
     with client:
-        workers = max(1, sum(w["nthreads"] for w in client.scheduler_info()["workers"].values()))
-        bar = _Progress(len(spec.runs), workers, progress)
+        def threads() -> int:  # asked again at each step: a cluster may grow or shrink
+            return max(1, sum(client.nthreads().values()))
+
+        bar = _Progress(len(spec.runs), threads(), progress)
         cache = str((out / "packings").resolve())
-        futures = {}
-        for key, fields in todo:
+        in_flight: dict = {}
+        finished: queue.SimpleQueue = queue.SimpleQueue()  # the futures, as they end (put there by Dask's thread)
+
+        def submit(run: Run) -> None:
+            key, fields = run
             index.set_running(key)
             # no retries=: those rerun a run that raised, and a run's own error comes back the same.  A run
             # whose worker dies is rescheduled by the scheduler itself, up to its allowed-failures (3 by
             # default) deaths, after which the future raises KilledWorker and the run is recorded as failed.
             future = client.submit(execute_run, spec.kind, fields, str((out / "runs" / key).resolve()), cache,
                                    key=f"pydem-run-{key}-{wallclock.time_ns()}", pure=False)
-            futures[future] = key
-        running = len(futures)
-        bar.show(index.counts(), running)
-        for future in as_completed(list(futures)):
-            key = futures[future]
-            running -= 1
+            in_flight[future] = key
+            future.add_done_callback(finished.put)
+
+        while True:
+            while len(in_flight) < threads() and (run := claims.next()) is not None:
+                submit(run)
+            if not in_flight:
+                run = claims.next_or_wait(bar)
+                if run is None:
+                    break
+                submit(run)
+            bar.show(index.counts(), len(in_flight))
+            try:
+                future = finished.get(timeout=RENEW_INTERVAL_S)
+            except queue.Empty:  # nothing ended yet: time to renew the leases
+                claims.keep_alive()
+                continue
+            claims.keep_alive()
+            key = in_flight.pop(future)
             try:
                 _record(index, key, future.result(), bar)
             except Exception as error:  # the run's error, or KilledWorker after repeated worker deaths
                 index.set_failed(key, _error_text(error))
-            bar.show(index.counts(), running)
+            bar.show(index.counts(), len(in_flight))
         bar.close()
