@@ -10,6 +10,9 @@ Which is which::
     +-- SimulationError (RuntimeError)  a run that became non-physical
     +-- OutputError (OSError)           a run's results could not be written (a full disk)
 
+    PydemWarning (a UserWarning)        the run goes on, but a result may be wrong
+    +-- AccuracyWarning                 a time step allowed, but with few steps per contact
+
 The first three and UnknownNameError are the user's to fix (the command line prints them as one
 line); a SimulationError is a run that failed, an OutputError one whose files could not all be
 written (one line too, saying which files were kept).  A plain ValueError, KeyError or TypeError raised
@@ -77,6 +80,19 @@ class SimulationError(PydemError, RuntimeError):
         # picklable (keyword-only arguments): the error crosses process boundaries in sweeps; the
         # instance's __dict__ goes too, with its notes (add_note: where a run's partial records are)
         return (_rebuild_simulation_error, (self.message, self.step, self.time, self.body), self.__dict__)
+
+
+class PydemWarning(UserWarning):
+    """Base of every pydem-edu warning: the run goes on, but a result may be wrong.
+
+    ``warnings.simplefilter("error", PydemWarning)`` turns them into exceptions (a test, a sweep that
+    must not go on); ``"ignore"`` silences them.
+    """
+
+
+class AccuracyWarning(PydemWarning):
+    """The set-up is allowed but coarse: fewer time steps per contact than an accurate impact needs
+    (:func:`pydem_edu.timestep.check_accuracy`).  The message names the steps and the dt that gives enough."""
 
 
 def _rebuild_simulation_error(message: str, step: int, time: float, body: int | None) -> SimulationError:

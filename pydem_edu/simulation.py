@@ -59,7 +59,7 @@ class Simulation:
         stability limit is refused (PreflightError, with the limit in the message).
     dt_safety : fraction of the stability limit for the automatic dt, in (0, 1], default 0.1
         (about 27 steps per impact of two equal discs, 14 per loading half; one impact's
-        (V_f/V_i)^2 is then within 0.2 % of CR for the rate-independent laws; see docs/concepts.md).
+        (V_f/V_i)^2 is then within 0.3 % of CR for the rate-independent laws; see docs/concepts.md).
     skin : Verlet skin [m], default 1.0 x the mean disc radius: with the compiled broad phase a
         rebuild is cheap enough that a wider skin (fewer rebuilds, more candidates) pays; the
         results do not depend on it (docs/performance.md, the knobs).
@@ -71,6 +71,12 @@ class Simulation:
         fraction of the smaller radius, in [0, 1), default 0.01.
     max_self_weight_overlap : pre-flight limit on m g / K_n as a fraction of the radius, default
         0.05 (the printed Table 1 stiffness gives about 40 and is refused).
+    min_steps_per_contact : pre-flight limit on the time steps per contact period (the lightest
+        body's impact on the stiffest contact, along the law's stiffest branch), >= 0, default 6:
+        with fewer, one impact's (V_f/V_i)^2 is off by up to 18 % at 6 steps and 82 % at 5 and the
+        integration creates energy, so the set-up is refused (PreflightError); below 10 (2.4 %) it
+        is warned (AccuracyWarning).  The default dt_safety gives 27 for discs (dt_safety 0.45 gives
+        6, 0.27 gives 10).  0 turns the refusal off (a study of the scheme itself).
     recorders : observers called every k steps (:class:`~pydem_edu.recorders.Recorder`).
     kernel : how the contact forces are computed: ``"numpy"`` (the reference text, whole-array
         NumPy passes), ``"compiled"`` (one Numba-compiled loop over the contacts with the laws'
@@ -101,6 +107,7 @@ class Simulation:
         max_overlap_fraction: float = 0.5,
         initial_overlap_tolerance: float = 0.01,
         max_self_weight_overlap: float = 0.05,
+        min_steps_per_contact: float = timestep.MIN_STEPS_PER_CONTACT,
         recorders: Sequence[Recorder] = (),
         kernel: str = "auto",
         threads: int = 1,
@@ -130,6 +137,7 @@ class Simulation:
         )
         self.max_self_weight_overlap = require_positive("max_self_weight_overlap", max_self_weight_overlap)
         dt_safety = require_in_range("dt_safety", dt_safety, 0.0, 1.0, low_inclusive=False)
+        self.min_steps_per_contact = require_in_range("min_steps_per_contact", min_steps_per_contact, 0.0, np.inf)
         self.recorders = list(recorders)
         self.kernel, self._law_codes = kernels.choose_kernel(
             kernel, self.walls, {"particle_model": self.particle_model, "wall_model": self.wall_model})
@@ -164,6 +172,7 @@ class Simulation:
             raise PreflightError("no mobile body: nothing to integrate (every body is fixed)")
         self.preflight_report.dt = self.dt
         timestep.check(self.preflight_report, self.dt, self.max_self_weight_overlap)
+        timestep.check_accuracy(self.preflight_report, self.min_steps_per_contact, dt_safety if dt is None else None)
 
         self._gravity = Gravity(self.gravity, self.bodies)
         positions = self._disc_positions()
