@@ -14,6 +14,14 @@ Each contact's dissipation in a step is the work done on it, (F^{n-1} + F^n)/2 *
 for the normal spring and the same with -dU_s for the shear spring, minus the change of its
 stored energy.  ``residual`` = (stored + dissipated) - initial total: zero for exact
 bookkeeping, so its size measures the time-integration error.
+
+Energy created.  The bookkeeping balances the step's work, so the residual stays small even when the
+time integration itself makes energy (too few steps per contact): that energy appears as a
+dissipation term that *decreases* (the README's elastic disc, 9.1 kJ dropped at 5.4 steps per
+contact, books dissipated_normal = -2490 J after 10 s and -3360 J after 60 s, the residual -0.012 J).  No dissipation term
+decreases in exact arithmetic; :class:`DissipationWatch` reads the terms at the checks of a run and
+reports one that has fallen below its largest value by more than ``ENERGY_CREATED_TOLERANCE`` of the
+energy in play.
 """
 
 from __future__ import annotations
@@ -26,6 +34,18 @@ from pydem_edu.state import BodyArrays
 
 STORED = ("kinetic_translation", "kinetic_rotation", "gravitational", "strain_normal", "strain_shear", "strain_bond")
 DISSIPATED = ("dissipated_normal", "dissipated_friction", "dissipated_damping", "dissipated_bond")
+
+#: how far a dissipation term may fall below its largest value, as a fraction of the energy in play,
+#: before :class:`DissipationWatch` calls it energy created.  Not rounding (1e-16 of the terms summed):
+#: the time integration is exact to second order only, and at the automatic 27 steps per contact one
+#: impact's energy is right to 0.3 %, either way.  A purely elastic contact books that error as
+#: dissipation, and it adds up like a random walk: dissipated_normal of the README's elastic disc, bouncing
+#: at the default dt with all its energy in each impact, falls 0.5 % of the energy in play below its
+#: largest value in 10 s (ten bounces), 1.2 % in 60 s, 2 % at 98 s (measured at checks every 100 steps).
+#: At 13.6 steps per contact it passes 2 % at 3.3 s, at 5.4 steps in its second bounce (1.4 s).  In a
+#: crowd the errors of many contacts cancel against a larger energy in play: the small avalanche with
+#: CR = 1 (no true normal dissipation) stays within 5e-5 at the default dt.
+ENERGY_CREATED_TOLERANCE = 0.02
 
 
 @dataclass
@@ -115,3 +135,48 @@ class EnergyLedger:
         rows = [f"{k:22s} {getattr(self, k): .6e} J" for k in STORED + DISSIPATED]
         rows.append(f"{'residual':22s} {self.residual: .6e} J")
         return "\n".join(rows)
+
+
+@dataclass
+class EnergyCreated:
+    """What :meth:`DissipationWatch.check` found: ``amount`` [J] by which the dissipation term ``term``
+    fell below its largest value, and the ``energy_in_play`` [J] it is measured against."""
+
+    term: str
+    amount: float
+    energy_in_play: float
+
+    @property
+    def fraction(self) -> float:
+        return self.amount / self.energy_in_play
+
+
+class DissipationWatch:
+    """Watches the dissipation terms of a ledger for energy created: a term that decreases.
+
+    At each :meth:`check` it keeps each term's largest value so far (0 at the start) and the energy in
+    play, the largest kinetic + strain + dissipated energy so far, i.e. total - gravitational (the
+    energy that is or has been in motion or in the springs, whatever the origin of the potential).
+    A term more than ``tolerance`` x the energy in play below its largest value is energy created.
+    It reads ten floats: nothing measurable beside a time step.
+    """
+
+    def __init__(self, tolerance: float = ENERGY_CREATED_TOLERANCE) -> None:
+        self.tolerance = tolerance
+        self.largest = dict.fromkeys(DISSIPATED, 0.0)
+        self.energy_in_play = 0.0
+        self.reported = False  # the caller's note that it has warned
+
+    def check(self, ledger: EnergyLedger) -> EnergyCreated | None:
+        """The term that fell furthest below its largest value, if beyond the tolerance; else None."""
+        if ledger.initial_total is None:
+            return None
+        self.energy_in_play = max(self.energy_in_play, ledger.total - ledger.gravitational)
+        found = None
+        for term in DISSIPATED:
+            value = getattr(ledger, term)
+            created = self.largest[term] - value
+            if 0.0 < self.tolerance * self.energy_in_play < created and (found is None or created > found.amount):
+                found = EnergyCreated(term, created, self.energy_in_play)
+            self.largest[term] = max(self.largest[term], value)
+        return found

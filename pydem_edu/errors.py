@@ -12,6 +12,7 @@ Which is which::
 
     PydemWarning (a UserWarning)        the run goes on, but a result may be wrong
     +-- AccuracyWarning                 a time step allowed, but with few steps per contact
+        +-- EnergyCreatedWarning        a dissipation term of the energy ledger decreased
 
 The first three and UnknownNameError are the user's to fix (the command line prints them as one
 line); a SimulationError is a run that failed, an OutputError one whose files could not all be
@@ -93,6 +94,13 @@ class PydemWarning(UserWarning):
 class AccuracyWarning(PydemWarning):
     """The set-up is allowed but coarse: fewer time steps per contact than an accurate impact needs
     (:func:`pydem_edu.timestep.check_accuracy`).  The message names the steps and the dt that gives enough."""
+
+
+class EnergyCreatedWarning(AccuracyWarning):
+    """A dissipation term of the energy ledger decreased by more than its tolerance during a run: energy
+    was created, by the time integration (too few steps per contact) or by a law that is not passive.
+    The message names the term, the amount [J], the step and time and the steps per contact
+    (:class:`pydem_edu.energy.DissipationWatch`; ``Simulation(on_energy_created=...)``)."""
 
 
 def _rebuild_simulation_error(message: str, step: int, time: float, body: int | None) -> SimulationError:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time as wallclock
+import warnings
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -28,8 +29,8 @@ from pydem_edu import kernels, preparation, timestep
 from pydem_edu.bodies.base import Body
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
 from pydem_edu.damping import Damping, NoDamping
-from pydem_edu.energy import EnergyLedger
-from pydem_edu.errors import InputError, PreflightError
+from pydem_edu.energy import DissipationWatch, EnergyLedger
+from pydem_edu.errors import EnergyCreatedWarning, InputError, PreflightError, SimulationError
 from pydem_edu.integrators import Integrator, Leapfrog
 from pydem_edu.progress import ProgressBar
 from pydem_edu.recorders import Recorder
@@ -40,6 +41,9 @@ from pydem_edu.validation import require_count, require_in_range, require_number
 from pydem_edu.walls import Wall, WallArrays
 
 __all__ = ["ContactArrays", "Simulation"]
+
+#: the choices of ``Simulation(on_energy_created=...)``
+ENERGY_CREATED_ACTIONS = ("warn", "raise", "ignore")
 
 
 class Simulation:
@@ -77,6 +81,11 @@ class Simulation:
         integration creates energy, so the set-up is refused (PreflightError); below 10 (2.4 %) it
         is warned (AccuracyWarning).  The default dt_safety gives 27 for discs (dt_safety 0.45 gives
         6, 0.27 gives 10).  0 turns the refusal off (a study of the scheme itself).
+    on_energy_created : what a run does when a dissipation term of the ledger decreases by more
+        than 2 % of the energy in play (energy created, :class:`~pydem_edu.energy.DissipationWatch`,
+        read after every chunk of ``check_every`` steps of :meth:`run`): ``"warn"`` (default, one
+        EnergyCreatedWarning per Simulation), ``"raise"`` (SimulationError) or ``"ignore"``.
+        Needs ``track_energy``.
     recorders : observers called every k steps (:class:`~pydem_edu.recorders.Recorder`).
     kernel : how the contact forces are computed: ``"numpy"`` (the reference text, whole-array
         NumPy passes), ``"compiled"`` (one Numba-compiled loop over the contacts with the laws'
@@ -108,6 +117,7 @@ class Simulation:
         initial_overlap_tolerance: float = 0.01,
         max_self_weight_overlap: float = 0.05,
         min_steps_per_contact: float = timestep.MIN_STEPS_PER_CONTACT,
+        on_energy_created: str = "warn",
         recorders: Sequence[Recorder] = (),
         kernel: str = "auto",
         threads: int = 1,
@@ -138,6 +148,10 @@ class Simulation:
         self.max_self_weight_overlap = require_positive("max_self_weight_overlap", max_self_weight_overlap)
         dt_safety = require_in_range("dt_safety", dt_safety, 0.0, 1.0, low_inclusive=False)
         self.min_steps_per_contact = require_in_range("min_steps_per_contact", min_steps_per_contact, 0.0, np.inf)
+        if on_energy_created not in ENERGY_CREATED_ACTIONS:
+            raise InputError(f"on_energy_created = {on_energy_created!r}; allowed: "
+                             f"{', '.join(map(repr, ENERGY_CREATED_ACTIONS))}")
+        self.on_energy_created = on_energy_created
         self.recorders = list(recorders)
         self.kernel, self._law_codes = kernels.choose_kernel(
             kernel, self.walls, {"particle_model": self.particle_model, "wall_model": self.wall_model})
@@ -173,6 +187,7 @@ class Simulation:
         self.preflight_report.dt = self.dt
         timestep.check(self.preflight_report, self.dt, self.max_self_weight_overlap)
         timestep.check_accuracy(self.preflight_report, self.min_steps_per_contact, dt_safety if dt is None else None)
+        self._dissipation_watch = DissipationWatch()
 
         self._gravity = Gravity(self.gravity, self.bodies)
         positions = self._disc_positions()
@@ -329,6 +344,7 @@ class Simulation:
                 chunk = min(chunk, target_steps - done)
             self._advance(chunk)
             done += chunk
+            self._watch_energy()
             if done % check_every == 0:
                 if bar is not None:
                     bar.update(done, wallclock.perf_counter() - start_wall)
@@ -337,6 +353,36 @@ class Simulation:
         if bar is not None:
             bar.finish(self.step_count - start_step, wallclock.perf_counter() - start_wall)
         return self
+
+    def _watch_energy(self) -> None:
+        """Energy created since the start (a dissipation term that decreased, :class:`DissipationWatch`):
+        warn once, raise, or ignore it, as ``on_energy_created`` says."""
+        action = getattr(self, "on_energy_created", "warn")  # a Simulation unpickled from before the watch
+        if not self.track_energy or action == "ignore":
+            return
+        watch = self.__dict__.setdefault("_dissipation_watch", DissipationWatch())
+        created = watch.check(self.energy)
+        if created is None or (watch.reported and action == "warn"):
+            return
+        steps = self.preflight_report.steps_per_contact
+        figures = f"{steps:.3g} at dt = {self.dt:.4g} s; one impact is within 0.3 % at 27, 2.4 % at 10"
+        if steps < timestep.ACCURATE_STEPS_PER_CONTACT:
+            cause = f"Likely cause: too few steps per contact ({figures}); lower dt_safety or dt"
+        else:
+            cause = (f"The steps per contact are enough for one impact ({figures}): the errors of many impacts "
+                     "added up (an elastic system bouncing for long), or a contact is faster than the pre-flight's "
+                     "estimate (an off-centre hit on a clump, a stiffer partner); a smaller dt_safety reduces it")
+        message = (
+            f"energy created: {created.term} fell {created.amount:.4g} J below its largest value, "
+            f"{100 * created.fraction:.3g} % of the {created.energy_in_play:.4g} J in play (kinetic + strain + "
+            f"dissipated; allowed {100 * watch.tolerance:g} %).  No dissipation term decreases in exact arithmetic: "
+            f"the time integration made this energy.  {cause} (docs/concepts.md, the energy ledger)"
+        )
+        if action == "raise":
+            raise SimulationError(message, step=self.step_count, time=self.time)
+        watch.reported = True
+        warnings.warn(f"{message} (by step {self.step_count}, t = {self.time:.6g} s)", EnergyCreatedWarning,
+                      stacklevel=3)
 
     def kinetic_energy(self) -> float:
         """Kinetic energy [J] of the stored velocities (translation + rotation)."""

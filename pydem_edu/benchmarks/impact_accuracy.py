@@ -57,7 +57,7 @@ def one_impact(law: NormalLaw, steps_per_contact: float, phase: float) -> float:
         warnings.simplefilter("ignore", AccuracyWarning)  # few steps per contact: the point of the study
         sim = Simulation([Disc(RADIUS, MATERIAL, position=(0.0, RADIUS + gap), velocity=(0.0, -SPEED))],
                          [Segment((-1.0, 0.0), (1.0, 0.0), MATERIAL)], model, model, gravity=(0.0, 0.0), dt=dt,
-                         min_steps_per_contact=0.0)
+                         min_steps_per_contact=0.0, on_energy_created="ignore")
     duration = contact_duration(MASS, CONTACT_STIFFNESS, law.stiffness_factor(), law.rest_stiffness_fraction())
     sim.run(steps=int(2.0 * duration / dt) + 10)
     if len(sim.contacts):  # a slow rebound, or a disc latched at rest in the overlap
