@@ -14,7 +14,7 @@ import numpy as np
 from contact_laws.base import require_in_range
 from pydem_edu.errors import InputError
 
-__all__ = ["require_count", "require_in_range", "require_positive", "require_vector"]
+__all__ = ["require_bool", "require_count", "require_in_range", "require_positive", "require_vector"]
 
 
 def require_positive(name: str, value: float, unit: str = "") -> float:
@@ -48,3 +48,14 @@ def require_number(name: str, value: object, unit: str = "") -> float:
         u = f" [{unit}]" if unit else ""
         raise InputError(f"{name} = {value!r} must be a number{u}")
     return float(value)
+
+
+def require_bool(name: str, value: object) -> bool:
+    """``value`` if it is True or False (a NumPy bool too), else InputError naming it.
+
+    Python reads any value as a truth value (``bool("no")`` is True, so is ``bool("False")``): a
+    flag given as a string or a number would be taken silently, the wrong way round for some."""
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    raise InputError(f"{name} = {value!r} must be True or False")
+

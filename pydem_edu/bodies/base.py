@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pydem_edu.materials import Material
-from pydem_edu.validation import require_vector
+from pydem_edu.validation import require_bool, require_vector
 
 
 @dataclass
@@ -45,7 +45,8 @@ class Body(ABC):
 
     Every body has a material, a position [m], an angle [rad], a velocity [m/s] and an angular
     velocity [rad/s]; ``fixed=True`` makes it immovable (infinite mass), e.g. the rough bed of
-    fixed particles under a repose-angle pile.  A subclass implements :meth:`rigid_parts`:
+    fixed particles under a repose-angle pile (True or False: a string such as ``"no"`` is refused,
+    not read as a truth value).  A subclass implements :meth:`rigid_parts`:
     the list of rigid parts (one for a disc or a clump, one per disc for a cluster) and, for a
     cluster, the bonds between them.
     """
@@ -67,7 +68,7 @@ class Body(ABC):
         self.velocity = require_vector("velocity", velocity)
         self.angle = float(require_vector("angle", [angle], 1)[0])
         self.angular_velocity = float(require_vector("angular_velocity", [angular_velocity], 1)[0])
-        self.fixed = bool(fixed)
+        self.fixed = require_bool("fixed", fixed)
 
     @abstractmethod
     def rigid_parts(self) -> list[RigidPart]:

@@ -11,6 +11,12 @@ from pydem_edu.bodies.base import Body, RigidPart, rotation
 from pydem_edu.bodies.clump import parse_discs
 from pydem_edu.errors import InputError
 from pydem_edu.materials import Material
+from pydem_edu.validation import require_in_range
+
+#: the largest gap still counted as touching, as a fraction of the cluster's smallest disc radius:
+#: 5 %, the overlap a simulation accepts at its start (``initial_overlap_tolerance``).  Discs further
+#: apart do not touch; a bond across the gap would be a rod joining them, not a glued contact.
+MAX_TOUCH_FRACTION = 0.05
 
 
 class Cluster(Body):
@@ -24,7 +30,8 @@ class Cluster(Body):
         (R_2/R_1 = 0.75, in contact).
     bond : the bond law (:class:`contact_laws.Bond`: tensile strength R_t, shear strength R_s,
         bending spring); ``None`` uses the particle contact model's bond.
-    touch_tolerance : gap [m] still counted as touching (default 1e-6 of the smaller radius).
+    touch_tolerance : gap [m] still counted as touching, from 0 to ``MAX_TOUCH_FRACTION`` (5 %) of
+        the smallest disc radius (default 1e-6 of it: round-off in the given centres).
     material, position, angle, velocity, angular_velocity, fixed : see ``Body``.  The discs are
     given the rigid-body velocity v + omega x (c_k - G) of the cluster's centre of mass G.
     """
@@ -46,7 +53,16 @@ class Cluster(Body):
             raise TypeError(f"bond must be a contact_laws.Bond, got {bond!r}")
         self.bond = bond
         super().__init__(material, position, angle, velocity, angular_velocity, fixed)
-        tolerance = 1e-6 * self.radii.min() if touch_tolerance is None else float(touch_tolerance)
+        smallest = float(self.radii.min())
+        if touch_tolerance is None:
+            tolerance = 1e-6 * smallest
+        else:
+            limit = MAX_TOUCH_FRACTION * smallest
+            try:
+                tolerance = require_in_range("touch_tolerance", touch_tolerance, 0.0, limit, unit="m")
+            except InputError as error:
+                raise InputError(f"{error}: at most {100 * MAX_TOUCH_FRACTION:g} % of the smallest disc radius, "
+                                 f"{smallest:g} m (discs further apart do not touch)") from None
         self.bond_pairs = self._bond_pairs(tolerance)
 
     def _bond_pairs(self, tolerance: float) -> list[tuple[int, int]]:
