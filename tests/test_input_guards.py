@@ -12,8 +12,76 @@ import pytest
 
 from pydem_edu import Clump, Cluster, Disc
 from pydem_edu.bodies.shapes import ParticleShape
-from pydem_edu.errors import InputError
+from pydem_edu.errors import InputError, UnknownNameError
+from pydem_edu.scenarios.avalanche import AvalancheScenario
+from pydem_edu.scenarios.chute import ChuteScenario
+from pydem_edu.scenarios.kinds import all_presets, load_scenario
+from pydem_edu.scenarios.profile import ProfileScenario
+from pydem_edu.scenarios.repose import ReposeScenario
 from tests.helpers import ROCK
+
+#: one preset of each built-in kind
+PRESETS = ("model3", "profile-figure2", "exp87", "heap-glass")
+SCENARIO_CLASSES = (AvalancheScenario, ProfileScenario, ChuteScenario, ReposeScenario)
+
+
+def _default(cls: type) -> object:
+    return cls.from_preset(cls.presets()[0])
+
+
+# ---------------------------------------------------------------------- scenario files
+@pytest.mark.parametrize("preset", PRESETS)
+def test_a_misspelled_table_is_refused_naming_the_file_and_the_table(tmp_path, preset):
+    """``[scenari]`` holding CRd = 0.5 was ignored: the run used the preset's CRd.  Every table but
+    [scenario] is refused, with the close match."""
+    path = tmp_path / "typo.toml"
+    path.write_text(all_presets()[preset].scenario_class.from_preset(preset).to_toml() + "\n[scenari]\nCRd = 0.5\n")
+    with pytest.raises(UnknownNameError) as error:
+        load_scenario(str(path))
+    message = str(error.value)
+    assert str(path) in message and "[scenari]" in message and "Did you mean [scenario]?" in message
+
+
+def test_a_key_outside_the_scenario_table_is_refused(tmp_path):
+    """A key written above [scenario] belongs to no table: TOML reads it, the scenario never saw it."""
+    path = tmp_path / "above.toml"
+    path.write_text('CRd = 0.5\n[scenario]\npreset = "model3"\n')
+    with pytest.raises(UnknownNameError, match=r"above.toml: CRd = 0.5 lies outside the \[scenario\] table"):
+        load_scenario(str(path))
+
+
+def test_a_sweep_file_given_as_a_scenario_is_refused_saying_so(tmp_path):
+    """A sweep file has a [scenario] table too (the changes of every run): run as a scenario, its
+    base and its runs were ignored."""
+    path = tmp_path / "sweep.toml"
+    path.write_text('[sweep]\nbase = "model3"\n[scenario]\nphi_m = 30.0\n[grid]\nseed = [0, 1]\n')
+    with pytest.raises(UnknownNameError, match=r"sweep.toml: unknown table\(s\) \[grid\], \[sweep\].*a sweep file: "
+                                               r"run it with `pydem-edu sweep`"):
+        load_scenario(str(path))
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_name_and_preset_together_are_refused_not_a_type_error(tmp_path, preset):
+    """A preset's scenario carries the preset's name (Table 2's results and the ensemble reports find a
+    run by it): ``name`` beside ``preset`` is refused, in a file and as a change (a sweep file cannot
+    sweep ``name``: its parameters are the fields but the name)."""
+    path = tmp_path / "named.toml"
+    path.write_text(f'[scenario]\nkind = "{all_presets()[preset].name}"\npreset = "{preset}"\nname = "mine"\n')
+    for load in (lambda: load_scenario(str(path)), lambda: load_scenario(preset, name="mine"),
+                 lambda: all_presets()[preset].scenario_class.from_preset(preset, name="mine")):
+        with pytest.raises(InputError, match=f"name = 'mine' and preset = '{preset}' together"):
+            load()
+
+
+@pytest.mark.parametrize("cls", SCENARIO_CLASSES, ids=lambda cls: cls.__name__)
+def test_an_unknown_change_is_refused_with_the_close_match(cls):
+    """``from_preset(..., CRdd=0.5)`` and ``replace(CRdd=0.5)`` were TypeErrors (unexpected keyword)."""
+    scenario = _default(cls)
+    expected = r"unknown (chute )?scenario key 'phi_mm'\. Did you mean 'phi_m'\?"
+    with pytest.raises(UnknownNameError, match=expected):
+        cls.from_preset(cls.presets()[0], phi_mm=30.0)
+    with pytest.raises(UnknownNameError, match=expected):
+        scenario.replace(phi_mm=30.0)
 
 
 # ---------------------------------------------------------------------- bodies

@@ -46,7 +46,7 @@ from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
-from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.scenarios.preparation import settle
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
@@ -221,7 +221,8 @@ class AvalancheParameters:
 
     # ------------------------------------------------------------------ common parts
     def replace(self, **changes: object) -> AvalancheParameters:
-        """A changed copy, validated again."""
+        """A changed copy, validated again (an unknown field is refused with the closest one named)."""
+        check_changes(type(self), changes, type(self).__name__)
         return replace(self, **changes)  # type: ignore[arg-type]
 
     @property
@@ -296,9 +297,12 @@ class AvalancheScenario(AvalancheParameters):
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> AvalancheScenario:
-        """The Table 2 model ``name`` ("model1" ... "model15", "model8b"); ``quick``: the QUICK changes."""
+    def from_preset(cls, name: str, /, quick: bool = False, **changes: object) -> AvalancheScenario:
+        """The Table 2 model ``name`` ("model1" ... "model15", "model8b"); ``quick``: the QUICK changes;
+        ``changes``: fields (not ``name``: files.refuse_name_with_preset)."""
         row = preset(name)
+        refuse_name_with_preset(name, changes)
+        check_changes(cls, changes, name)
         values: dict[str, object] = {"name": row.name, "particle_type": row.particle_type, "phi_m": row.phi_m,
                                      "delta": row.delta, "CRd": row.CRd, "CRs": row.CRs}
         if quick:

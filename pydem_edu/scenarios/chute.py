@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -42,7 +42,7 @@ from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack
-from pydem_edu.scenarios.files import scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
@@ -185,8 +185,9 @@ class ChuteScenario:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> ChuteScenario:
-        """Experiment ``name`` ("exp87", "exp97", "exp117") with Tables 3-5's parameters."""
+    def from_preset(cls, name: str, /, quick: bool = False, **changes: object) -> ChuteScenario:
+        """Experiment ``name`` ("exp87", "exp97", "exp117") with Tables 3-5's parameters; ``changes``:
+        fields (not ``name``: files.refuse_name_with_preset)."""
         if name not in EXPERIMENTS:
             close = difflib.get_close_matches(str(name), EXPERIMENTS, n=1)
             hint = f" Did you mean {close[0]!r}?" if close else ""
@@ -200,10 +201,8 @@ class ChuteScenario:
             "slope_deg": experiment.slope_deg}
         if quick:
             values.update(QUICK)
-        unknown = set(changes) - {f.name for f in fields(cls)}
-        if unknown:
-            raise UnknownNameError(f"unknown chute scenario key(s) {sorted(unknown)}; valid: "
-                                   f"{', '.join(f.name for f in fields(cls))}")
+        refuse_name_with_preset(name, changes)
+        check_changes(cls, changes, name, "chute scenario key")
         values.update(changes)
         return cls(**values)  # type: ignore[arg-type]
 
@@ -223,6 +222,8 @@ class ChuteScenario:
                                        "  pydem-edu run THIS_FILE.toml --out DIR"], _UNITS)
 
     def replace(self, **changes: object) -> ChuteScenario:
+        """A changed copy, validated again (an unknown field is refused with the closest one named)."""
+        check_changes(type(self), changes, type(self).__name__)
         return replace(self, **changes)  # type: ignore[arg-type]
 
     def as_dict(self) -> dict:

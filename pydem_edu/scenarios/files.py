@@ -10,9 +10,12 @@ A scenario file holds one ``[scenario]`` table::
     phi_m = 30.0         # any field of the kind's dataclass, with the field's type
 
 ``pydem-edu scenario NAME`` prints a complete file for any preset, every key with its unit in a
-comment.  Unknown keys are refused with the closest valid one named; a value of the wrong type
-names the key, the value and the type it must have; a value out of its range is refused by the
-scenario's own checks (its ``__post_init__``), and the message is prefixed with the file.
+comment.  Nothing in a file is ignored: another table (a misspelled ``[scenari]``, a sweep file's
+``[sweep]``) or a key above ``[scenario]`` is refused, and so is an unknown key, with the closest
+valid one named; a value of the wrong type names the key, the value and the type it must have;
+``name`` beside ``preset`` is refused (a preset's scenario carries the preset's name); a value out
+of its range is refused by the scenario's own checks (its ``__post_init__``), and the message is
+prefixed with the file.
 """
 
 from __future__ import annotations
@@ -116,9 +119,58 @@ def _toml_value(value: object) -> str:
     return str(value)
 
 
+def check_changes(scenario_class: type, changes: Iterable[str], where: str, what: str = "scenario key") -> None:
+    """UnknownNameError for a change (a keyword of ``from_preset`` or ``replace``) that is not a field
+    of ``scenario_class``, with the closest field named (instead of Python's "unexpected keyword")."""
+    check_names(changes, [f.name for f in fields(scenario_class)], where, what)
+
+
+def refuse_name_with_preset(preset: str, changes: dict, where: str = "") -> None:
+    """InputError if ``changes`` give a ``name`` to a scenario built from ``preset``.
+
+    A preset's scenario carries the preset's name: Table 2's results (``paper_results``) and the
+    ensemble reports find a run by it, so a renamed preset would silently lose them, and Python
+    would call the two names one argument twice (a TypeError).  To run a changed copy under a
+    name of one's own, print the preset as a file and edit its ``name``."""
+    if "name" in changes:
+        prefix = f"{where}: " if where else ""
+        raise InputError(f"{prefix}name = {changes['name']!r} and preset = {preset!r} together: a preset's scenario "
+                         "is named after the preset (Table 2's results and the ensemble reports find a run by its "
+                         f"name); drop name, or write the preset out (`pydem-edu scenario {preset}`) and edit its name")
+
+
+def _refuse_other_entries(data: dict, path: str | Path) -> None:
+    """UnknownNameError for anything of a scenario file outside its [scenario] table: TOML reads a
+    misspelled table or a key above the first table without a word, and the run would not see it."""
+    tables, keys = [], []
+    for name, value in data.items():
+        if name == "scenario":
+            continue
+        if isinstance(value, dict):
+            tables.append(f"[{name}]")
+        elif isinstance(value, list) and value and all(isinstance(item, dict) for item in value):
+            tables.append(f"[[{name}]]")
+        else:
+            keys.append(name)
+    if keys:
+        name = keys[0]
+        raise UnknownNameError(f"{path}: {name} = {data[name]!r} lies outside the [scenario] table; a scenario "
+                               "file's keys go below its [scenario] line")
+    if tables:
+        if "sweep" in data:
+            hint = " This is a sweep file: run it with `pydem-edu sweep`."
+        else:
+            close = difflib.get_close_matches(tables[0].strip("[]"), ["scenario"], n=1)
+            hint = " Did you mean [scenario]?" if close else ""
+        raise UnknownNameError(f"{path}: unknown table(s) {', '.join(sorted(tables))}.{hint} A scenario file has "
+                               "one table, [scenario] (see `pydem-edu scenario model3`)")
+
+
 def read_scenario_table(path: str | Path) -> dict:
-    """The ``[scenario]`` table of the file ``path`` (a copy); ValueError naming the file if it has none."""
+    """The ``[scenario]`` table of the file ``path`` (a copy); InputError naming the file if it has
+    none, UnknownNameError for any other table or key (the module docstring)."""
     data = read_toml(path, "scenario file")
+    _refuse_other_entries(data, path)
     table = data.get("scenario")
     if not isinstance(table, dict):
         raise InputError(f"{path}: a scenario file needs a [scenario] table (see `pydem-edu scenario model3`)")
@@ -136,6 +188,8 @@ def scenario_from_table(scenario_class: type, table: dict, where: str) -> object
     value_types = field_types(scenario_class)
     check_names(table, value_types, where, "scenario key")
     table = {key: coerce_value(key, value, value_types[key], where) for key, value in table.items()}
+    if preset is not None:
+        refuse_name_with_preset(str(preset), table, where)
     try:
         if preset is not None:
             return scenario_class.from_preset(str(preset), quick=quick, **table)

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import ClassVar, Protocol
 
 from pydem_edu.errors import InputError, UnknownNameError
-from pydem_edu.scenarios.files import read_scenario_table
+from pydem_edu.scenarios.files import read_scenario_table, refuse_name_with_preset
 
 ENTRY_POINT_GROUP = "pydem_edu.scenario_kinds"
 
@@ -33,8 +33,9 @@ class Scenario(Protocol):
 
     ``kind``: the kind's name; ``quick_changes``: the fields the quick version changes; ``name``:
     the scenario's own name (a preset's, or the user's).  Built from a preset
-    (:meth:`from_preset`, names in :meth:`presets`) or a file (:meth:`from_toml`), written back by
-    :meth:`to_toml`; :meth:`replace` returns a changed copy, validated again.
+    (:meth:`from_preset`, names in :meth:`presets`; its ``changes`` are fields, never ``name``) or a
+    file (:meth:`from_toml`), written back by :meth:`to_toml`; :meth:`replace` returns a changed
+    copy, validated again.
     """
 
     kind: ClassVar[str]
@@ -45,7 +46,7 @@ class Scenario(Protocol):
     def presets(cls) -> Sequence[str]: ...
 
     @classmethod
-    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> Scenario: ...
+    def from_preset(cls, name: str, /, quick: bool = False, **changes: object) -> Scenario: ...
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Scenario: ...
@@ -167,9 +168,11 @@ def kind_of(name: str, directory: Path | None = None) -> ScenarioKind:
     return presets[name]
 
 
-def load_scenario(name: str, quick: bool = False, directory: Path | None = None, **changes: object) -> Scenario:
+def load_scenario(name: str, /, quick: bool = False, directory: Path | None = None, **changes: object) -> Scenario:
     """The scenario named by a preset (of any kind) or a scenario file, in its ``quick`` version if
-    asked, with ``changes`` to its fields (validated by the scenario)."""
+    asked, with ``changes`` to its fields (validated by the scenario).  A ``name`` among the
+    changes renames a file's scenario; beside a preset it is refused
+    (:func:`~pydem_edu.scenarios.files.refuse_name_with_preset`)."""
     kind = kind_of(name, directory)
     cls = kind.scenario_class
     if str(name).endswith(".toml"):
@@ -178,6 +181,7 @@ def load_scenario(name: str, quick: bool = False, directory: Path | None = None,
         if quick or changes:
             scenario = scenario.replace(**({**cls.quick_changes, **changes} if quick else changes))
         return scenario
+    refuse_name_with_preset(name, changes)  # before a kind's from_preset reads it as its argument twice
     return cls.from_preset(name, quick=quick, **changes)
 
 

@@ -37,7 +37,7 @@ import numpy as np
 from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.scenarios.avalanche import UNITS, AvalancheParameters
-from pydem_edu.scenarios.files import read_scenario_table, scenario_from_table, scenario_to_toml
+from pydem_edu.scenarios.files import read_scenario_table, refuse_name_with_preset, scenario_from_table, scenario_to_toml
 from pydem_edu.topography import TopographicProfile, read_profile_csv
 from pydem_edu.validation import require_positive
 from pydem_edu.walls import Segment, Wall
@@ -197,10 +197,12 @@ class ProfileScenario(AvalancheParameters):
         return tuple(f"profile-{path.stem}" for path in sorted(PROFILES_DIRECTORY.glob("*.toml")))
 
     @classmethod
-    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> ProfileScenario:
-        """The example ``name`` (see :meth:`presets`); ``quick``: the quick changes (coarser particles)."""
+    def from_preset(cls, name: str, /, quick: bool = False, **changes: object) -> ProfileScenario:
+        """The example ``name`` (see :meth:`presets`); ``quick``: the quick changes (coarser particles);
+        ``changes``: fields (not ``name``: files.refuse_name_with_preset)."""
         if name not in cls.presets():
             raise UnknownNameError(f"unknown profile preset {name!r}; valid: {', '.join(cls.presets())}")
+        refuse_name_with_preset(name, changes)
         scenario = cls.from_toml(PROFILES_DIRECTORY / f"{name.removeprefix('profile-')}.toml")
         return scenario.replace(**({**cls.quick_changes, **changes} if quick else changes)) if (quick or changes) \
             else scenario

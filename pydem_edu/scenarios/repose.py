@@ -56,7 +56,7 @@ from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.packing.redf import redf_pack
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
-from pydem_edu.scenarios.files import check_names, scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import Segment, Wall
@@ -152,11 +152,13 @@ class ReposeScenario:
         return tuple(f"heap-{material}" for material in LAB_MATERIALS)
 
     @classmethod
-    def from_preset(cls, name: str, quick: bool = False, **changes: object) -> ReposeScenario:
-        """The heap of ``name`` ("heap-vestolen", "heap-glass"): the material's Table 5 values."""
+    def from_preset(cls, name: str, /, quick: bool = False, **changes: object) -> ReposeScenario:
+        """The heap of ``name`` ("heap-vestolen", "heap-glass"): the material's Table 5 values;
+        ``changes``: fields (not ``name``: files.refuse_name_with_preset)."""
         if name not in cls.presets():
             raise UnknownNameError(f"unknown heap {name!r}; valid: {', '.join(cls.presets())}")
-        check_names(changes, [f for f in cls.__dataclass_fields__], "heap", "scenario key")
+        refuse_name_with_preset(name, changes)
+        check_changes(cls, changes, name)
         values = {"name": name, "material": name.removeprefix("heap-"), **(QUICK if quick else {}), **changes}
         return cls(**values)  # type: ignore[arg-type]
 
@@ -172,6 +174,8 @@ class ReposeScenario:
                                        "  pydem-edu repose --material MATERIAL ... runs it"], _UNITS)
 
     def replace(self, **changes: object) -> ReposeScenario:
+        """A changed copy, validated again (an unknown field is refused with the closest one named)."""
+        check_changes(type(self), changes, type(self).__name__)
         return replace(self, **changes)  # type: ignore[arg-type]
 
     def as_dict(self) -> dict:
