@@ -10,14 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pydem_edu import Clump, Cluster, Disc
+from pydem_edu import Clump, Cluster, Disc, validation
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.errors import InputError, UnknownNameError
+from pydem_edu.scenarios import avalanche
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 from pydem_edu.scenarios.chute import ChuteScenario
 from pydem_edu.scenarios.kinds import all_presets, load_scenario
 from pydem_edu.scenarios.profile import ProfileScenario
 from pydem_edu.scenarios.repose import ReposeScenario
+from pydem_edu.sweeps.spec import load_sweep
 from tests.helpers import ROCK
 
 #: one preset of each built-in kind
@@ -82,6 +84,76 @@ def test_an_unknown_change_is_refused_with_the_close_match(cls):
         cls.from_preset(cls.presets()[0], phi_mm=30.0)
     with pytest.raises(UnknownNameError, match=expected):
         scenario.replace(phi_mm=30.0)
+
+
+# ---------------------------------------------------------------------- seeds, counts, memory
+@pytest.mark.parametrize("cls", SCENARIO_CLASSES, ids=lambda cls: cls.__name__)
+def test_a_negative_seed_is_refused_when_the_scenario_is_built(cls):
+    """NumPy's default_rng takes no negative seed: seed = -1 failed at packing time, after the run began."""
+    with pytest.raises(InputError, match=r"seed = -1 must be an integer >= 0"):
+        _default(cls).replace(seed=-1)
+
+
+def test_a_sweep_with_a_negative_seed_is_refused_before_any_run(tmp_path):
+    path = tmp_path / "seeds.toml"
+    path.write_text('[sweep]\nbase = "model3"\nquick = true\n[grid]\nseed = [0, -1]\n')
+    with pytest.raises(InputError, match=r"run #2 \{'seed': -1\}: seed = -1 must be an integer >= 0"):
+        load_sweep(path)
+
+
+@pytest.mark.parametrize("cls", [AvalancheScenario, ProfileScenario], ids=lambda cls: cls.__name__)
+def test_a_release_region_of_a_few_grains_is_refused(cls):
+    """porosity = 0.99 in the quick version filled the box with two particles (a 'one-particle
+    avalanche'): fewer than MIN_RELEASE_PARTICLES are refused, naming the count and the minimum."""
+    quick = cls.from_preset(cls.presets()[0], quick=True)
+    with pytest.raises(InputError) as error:
+        quick.replace(porosity=0.99)
+    message = str(error.value)
+    assert "porosity = 0.99" in message and "particle_scale = 3" in message
+    minimum = avalanche.MIN_RELEASE_PARTICLES
+    assert f"at least {minimum}" in message
+    with pytest.raises(InputError, match=f"at least {minimum}"):
+        quick.replace(particle_scale=30.0)  # 100 times fewer grains than the quick version's 182
+    assert quick.replace(porosity=0.3).porosity == 0.3  # the tests' small avalanches stay allowed
+
+
+@pytest.fixture
+def eight_gib(monkeypatch):
+    """A machine with 8 GiB available, whatever this one has."""
+    monkeypatch.setattr(validation, "available_memory", lambda: (8 * 2**30, "a test's figure"))
+
+
+@pytest.mark.parametrize("make, parameter, count", [
+    (lambda: ChuteScenario(particle_count=10**9), "particle_count = 1000000000", "1e+09 particles"),
+    (lambda: ChuteScenario(particle_scale=0.001), "particle_scale = 0.001", "1.839e+09 particles"),
+    (lambda: AvalancheScenario.from_preset("model3", particle_scale=0.001), "particle_scale = 0.001",
+     "1.769e+09 particles"),
+    (lambda: ProfileScenario.from_preset("profile-figure2", particle_scale=0.001), "particle_scale = 0.001",
+     "1.769e+09 particles"),
+    (lambda: ReposeScenario(count=10**9), "count = 1000000000", "1e+09 particles"),
+    (lambda: ChuteScenario(particle_scale=1e-200), "particle_scale = 1e-200", "inf particles"),
+], ids=["chute count", "chute scale", "avalanche scale", "profile scale", "heap count", "chute tiny scale"])
+def test_a_run_larger_than_the_machine_is_refused_before_allocating(eight_gib, make, parameter, count):
+    """particle_count = 1e9 or particle_scale = 0.001 tried to allocate 7-13 GiB at packing time."""
+    with pytest.raises(InputError) as error:
+        make()
+    message = str(error.value)
+    for words in (parameter, count, "memory", "this machine has 8 GiB (a test's figure)"):
+        assert words in message, (words, message)
+
+
+def test_the_memory_check_passes_a_run_that_fits_and_any_run_where_memory_is_unknown(eight_gib, monkeypatch):
+    assert ChuteScenario(particle_count=100_000).count == 100_000  # about 1 GiB
+    monkeypatch.setattr(validation, "available_memory", lambda: None)  # a system that does not say
+    assert ChuteScenario(particle_count=10**9).count == 10**9
+
+
+def test_available_memory_reads_memavailable_and_falls_back_to_physical_memory(tmp_path):
+    meminfo = tmp_path / "meminfo"
+    meminfo.write_text("MemTotal:       16000000 kB\nMemFree:  100 kB\nMemAvailable:    2048 kB\n")
+    assert validation.available_memory(meminfo) == (2048 * 1024, "MemAvailable in /proc/meminfo")
+    fallback = validation.available_memory(tmp_path / "missing")
+    assert fallback is None or (fallback[0] > 0 and "physical memory" in fallback[1])
 
 
 # ---------------------------------------------------------------------- bodies

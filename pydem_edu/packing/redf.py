@@ -172,10 +172,20 @@ class Packing:
         return packing
 
 
+def fill_count(region_area: float, particle_area: float, porosity: float, dispersity: float) -> float:
+    """How many particles of area ``particle_area`` [m^2] (the sum of their discs' areas, at size
+    factor 1) fill ``region_area`` [m^2] at ``porosity`` with sizes uniform in [1 - d, 1 + d]:
+    (1 - n) A / (a (1 + d^2/3)), not rounded.  inf for particles too small for a float's area
+    (a check can then refuse them before anything is packed)."""
+    mean_square_size = 1.0 + dispersity**2 / 3.0
+    if particle_area * mean_square_size == 0.0:
+        return math.inf
+    return (1.0 - porosity) * region_area / (particle_area * mean_square_size)
+
+
 def expected_count(shape: ParticleShape, polygon: np.ndarray, porosity: float, dispersity: float) -> int:
     """Particles of ``shape`` filling ``polygon`` at ``porosity`` with sizes uniform in [1 - d, 1 + d]."""
-    mean_square_size = 1.0 + dispersity**2 / 3.0
-    return round((1.0 - porosity) * polygon_area(polygon) / (shape.area * mean_square_size))
+    return round(fill_count(polygon_area(polygon), shape.area, porosity, dispersity))
 
 
 def _grid_sites(polygon: np.ndarray, count: int) -> tuple[np.ndarray, float]:

@@ -44,12 +44,12 @@ from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.materials import Material
 from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.packing.cache import cached_packing
-from pydem_edu.packing.redf import Packing, redf_pack
+from pydem_edu.packing.redf import Packing, fill_count, polygon_area, redf_pack
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.scenarios.preparation import settle
 from pydem_edu.simulation import Simulation
-from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment, Wall
 
 #: the paper's particle types (section 3.2, Figure 3) at nominal size [m]
@@ -66,6 +66,13 @@ QUICK = {"particle_scale": 3.0, "porosity": 0.24}
 
 #: normal laws a scenario may name (each takes the coefficient of rebound or restitution)
 NORMAL_LAWS = ("hysteretic_cr", "walton_braun", "linear_dashpot")
+
+#: The fewest particles a release region may hold (as REDF will fill it: ``fill_count``).  The
+#: deposit's measurements are statistics over the particles (the median particle the gap rules
+#: walk from, sigma, the median speed of the rest rule): with fewer than 20 one grain moves them by
+#: 5 % or more, and the region is under about four particles across, a handful of grains rather
+#: than a granular mass.  The quick models hold 142-285 particles, the paper's 1382-2764.
+MIN_RELEASE_PARTICLES = 20
 
 
 @dataclass(frozen=True)
@@ -190,8 +197,8 @@ class AvalancheParameters:
         require_in_range("damping_chi", self.damping_chi, 0.0, 1.0, high_inclusive=False)
         require_in_range("window_height_fraction", self.window_height_fraction, 0.0, 1.0, low_inclusive=False,
                          high_inclusive=False)
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise InputError(f"seed = {self.seed!r} must be an integer")
+        # NumPy's default_rng, which REDF draws from, takes no negative seed
+        require_count("seed", self.seed, minimum=0)
         self._check_stiffness()
 
     def _check_stiffness(self) -> None:
@@ -218,6 +225,24 @@ class AvalancheParameters:
                 f"particle ({mass:.4g} kg) would sink {sink} into its support under its own weight{secant} (allowed: "
                 f"{limit:g} radii).  The smallest workable stiffness is kn = kn_bed = {needed:.3g} N/m; the printed "
                 "Table 1 value 1.5e3 N/m is unusable (docs/paper-notes.md, stiffness)")
+
+    def _check_release_size(self) -> None:
+        """Refuse, before any packing, a release region that REDF would fill with fewer than
+        MIN_RELEASE_PARTICLES particles, or with more than the machine's memory holds
+        (:func:`~pydem_edu.validation.require_memory`).  A site calls it once its ``release_region()``
+        is known, at the end of its ``__post_init__``."""
+        base = PARTICLE_TYPES[self.particle_type]  # not self.shape: a tiny scale's discs have no area in a float
+        particle_area = base.area * self.particle_scale * self.particle_scale
+        count = fill_count(polygon_area(self.release_region()), particle_area, self.porosity, self.dispersity)
+        setting = f"porosity = {self.porosity:g}, particle_scale = {self.particle_scale:g}"
+        if count < MIN_RELEASE_PARTICLES:
+            raise InputError(
+                f"{setting}: the release region would hold about {count:.3g} particles of type {self.particle_type}; "
+                f"a section 3 avalanche needs at least {MIN_RELEASE_PARTICLES} (fewer are a handful of grains, and "
+                "the deposit's measurements those of single grains).  Lower the porosity or the particle_scale, or "
+                "enlarge the release region")
+        require_memory(f"particle_scale = {self.particle_scale:g} (porosity = {self.porosity:g})", count,
+                       len(base.discs))
 
     # ------------------------------------------------------------------ common parts
     def replace(self, **changes: object) -> AvalancheParameters:
@@ -294,6 +319,7 @@ class AvalancheScenario(AvalancheParameters):
         require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
         require_in_range("box_angle_deg", self.box_angle_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False,
                          unit="deg")
+        self._check_release_size()
 
     # ------------------------------------------------------------------ construction
     @classmethod

@@ -44,7 +44,7 @@ from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.simulation import Simulation
-from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
 
 
@@ -180,8 +180,13 @@ class ChuteScenario:
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise InputError(f"seed = {self.seed!r} must be an integer")
+        # NumPy's default_rng, which REDF draws from, takes no negative seed
+        require_count("seed", self.seed, minimum=0)
+        # the particles simulated (``count``) before anything is packed: refused past the machine's memory
+        scale_squared = self.particle_scale**2
+        simulated = self.particle_count / scale_squared if scale_squared > 0.0 else math.inf
+        require_memory(f"particle_count = {self.particle_count}, particle_scale = {self.particle_scale:g}", simulated,
+                       len(LAB_MATERIALS[self.material].shape.discs))
 
     # ------------------------------------------------------------------ construction
     @classmethod

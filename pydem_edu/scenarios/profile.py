@@ -86,6 +86,7 @@ class ProfileScenario(AvalancheParameters):
         object.__setattr__(self, "_ground", ground)
         object.__setattr__(self, "_polygon", polygon)
         object.__setattr__(self, "_on_ground", on_ground)
+        self._check_release_size()
 
     # ------------------------------------------------------------------ the release mass
     def _tolerance(self) -> float:

@@ -58,7 +58,7 @@ from pydem_edu.packing.redf import redf_pack
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.simulation import Simulation
-from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment, Wall
 
 #: the quick version: half the particles.  Not fewer: a wedge of 200 grains is too small for the
@@ -140,11 +140,12 @@ class ReposeScenario:
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("pour_damping", self.pour_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise InputError(f"seed = {self.seed!r} must be an integer")
+        # NumPy's default_rng, which REDF draws from, takes no negative seed
+        require_count("seed", self.seed, minimum=0)
         if self.pour_procedure not in POUR_PROCEDURES:
             raise InputError(f"pour_procedure = {self.pour_procedure!r}; valid: {', '.join(POUR_PROCEDURES)}")
         require_in_range("wedge_aspect", self.wedge_aspect, 0.5, 10.0)
+        require_memory(f"count = {self.count}", self.count, len(self.shape.discs))  # before anything is packed
 
     @classmethod
     def presets(cls) -> tuple[str, ...]:
