@@ -17,7 +17,7 @@ import pytest
 
 from contact_laws import Bond, ContactModel, Coulomb, LinearElastic
 from pydem_edu import Cluster, Disc, Leapfrog, Material, Segment, Simulation, VelocityVerlet
-from pydem_edu.errors import PreflightError
+from pydem_edu.errors import AccuracyWarning, PreflightError
 
 ROCK = Material(density=2650.0, kn=1e8, ks=1e8)
 STRETCH = 1e-3  # A [m]
@@ -103,12 +103,17 @@ def test_the_stability_limit_of_one_disc_on_a_wall_is_the_hand_value():
 def test_just_below_the_limit_a_run_stays_bounded_and_just_above_it_is_refused_or_blows_up():
     """At 0.98 dt_crit the nudge stays a nudge; at 1.02 dt_crit the simulation refuses the dt, and
     with the pre-flight bypassed (dt set after construction) the nudge grows a billion times in
-    2000 steps until friction caps it: the limit is sharp where the pre-flight puts it."""
+    2000 steps until friction caps it: the limit is sharp where the pre-flight puts it.
+
+    0.98 dt_crit is 2.78 steps per contact, far too few for an accurate impact, which the pre-flight
+    refuses by default (min_steps_per_contact = 6): this test is a study of the scheme's stability,
+    so it turns the refusal off and the warning (AccuracyWarning) must still say so."""
     limit = _hand_stability_limit()
     with pytest.raises(PreflightError, match="above the stability limit"):
-        _disc_at_rest_on_a_floor(dt=1.02 * limit)
+        _disc_at_rest_on_a_floor(dt=1.02 * limit, min_steps_per_contact=0.0)
     for fraction, bounded in ((0.98, True), (1.02, False)):
-        sim = _disc_at_rest_on_a_floor(dt=0.98 * limit)
+        with pytest.warns(AccuracyWarning, match="2.78 steps per contact"):
+            sim = _disc_at_rest_on_a_floor(dt=0.98 * limit, min_steps_per_contact=0.0)
         sim.dt = fraction * limit  # the bypass: the pre-flight check runs at construction
         spin = []
         for _ in range(20):
