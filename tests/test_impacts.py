@@ -13,6 +13,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from contact_laws import HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
+from pydem_edu.errors import AccuracyWarning, PreflightError
 from pydem_edu.measure import normal_impact
 
 CR = st.floats(0.1, 1.0)
@@ -80,3 +81,17 @@ def test_hysteretic_contact_duration(against_wall, cr, kn, v):
     result = normal_impact(HystereticCR(CR=cr), speed=v, kn=kn, against_wall=against_wall)
     quarter = 0.5 * math.pi * math.sqrt(result.effective_mass / result.contact_stiffness)
     assert result.duration == pytest.approx(quarter * (1.0 + cr**-0.5), rel=0.02)
+
+
+@pytest.mark.parametrize("against_wall", [True, False], ids=["disc-wall", "disc-disc"])
+def test_a_coarse_impact_is_refused_unless_the_study_turns_the_refusal_off(against_wall):
+    """dt_safety = 0.7 is pi sqrt(3) / (2 x 0.7) = 3.89 steps per contact, on a wall and head-on alike:
+    the pre-flight refuses it (fewer than 6).  A study of the error at coarse steps (tutorial 3) passes
+    min_steps_per_contact=0 through normal_impact to its Simulation and is still warned; the result
+    carries the pre-flight's count."""
+    with pytest.raises(PreflightError, match=r"3\.89 steps per contact"):
+        normal_impact(LinearElastic(), against_wall=against_wall, dt_safety=0.7)
+    with pytest.warns(AccuracyWarning, match=r"3\.89 steps per contact"):
+        coarse = normal_impact(LinearElastic(), against_wall=against_wall, dt_safety=0.7, min_steps_per_contact=0.0)
+    assert coarse.steps_per_contact == pytest.approx(math.pi * math.sqrt(3.0) / (2.0 * 0.7), rel=1e-9)
+    assert coarse.steps_in_contact in (3, 4)

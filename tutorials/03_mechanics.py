@@ -55,6 +55,7 @@
 # %%
 import math
 import os
+import warnings
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -62,6 +63,7 @@ import numpy as np
 from contact_laws import Coulomb, LinearElastic
 from contact_laws.base import ContactBatch, combined_friction, series_stiffness
 from pydem_edu import CundallLocalDamping, Disc, Leapfrog, Material, PreflightError, Segment, Simulation, timestep
+from pydem_edu.errors import AccuracyWarning
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.measure.deposit import deposit_metrics, front_position, gap_rule_extent, rear_position
 from pydem_edu.measure.flow import SlopeWindow, coordination, flow_statistics, particle_view
@@ -236,6 +238,9 @@ print(f"figure: {OUT / '03_series.png'}")
 # (`dt_safety = 0.1`). Each simulation reports it before the first step (`sim.preflight_report`)
 # and refuses a `dt` above it. Then two experiments: the engine's own `Leapfrog` on a bare spring
 # at ω Δt around 2, and one elastic impact (`normal_impact`) at steps from 0.05 to 1 of Δt_crit.
+# The three coarsest of those steps are what the same pre-flight check warns about or refuses as
+# inaccurate (below); the experiment turns the refusal off (`min_steps_per_contact=0`) to show what
+# it prevents.
 
 # %%
 rock = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=25.0)
@@ -272,9 +277,24 @@ spring = {w: leapfrog_spring(w) for w in OMEGA_DT}
 for w, e in spring.items():
     print(f"omega dt = {w:4.2f}: largest |y|/y0 after {len(e) - 1} steps {e[-1]:.3g}")
 SAFETY = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
-impacts = [normal_impact(LinearElastic(), dt_safety=f) for f in SAFETY]
+
+
+def preflight_verdict(steps_per_contact):
+    """What the pre-flight check does by default with a time step of ``steps_per_contact`` T / dt."""
+    if steps_per_contact < timestep.MIN_STEPS_PER_CONTACT:
+        return "refused"
+    return "warned (AccuracyWarning)" if steps_per_contact < timestep.ACCURATE_STEPS_PER_CONTACT else "accepted"
+
+
+# 0.4 is warned and 0.7 and 1.0 refused by default (the text below): the refusal is turned off for the
+# experiment, and its AccuracyWarnings are collected and the first printed, as one of its results
+with warnings.catch_warnings(record=True) as warned:
+    warnings.simplefilter("always", AccuracyWarning)
+    impacts = [normal_impact(LinearElastic(), dt_safety=f, min_steps_per_contact=0.0) for f in SAFETY]
 for f, i in zip(SAFETY, impacts, strict=True):
-    print(f"dt = {f:4.2f} dt_crit: an elastic impact lasts {i.steps_in_contact:3d} steps, (V_f/V_i)^2 = {i.energy_ratio:.4f}")
+    print(f"dt = {f:4.2f} dt_crit = T / {i.steps_per_contact:4.1f}: an elastic impact lasts {i.steps_in_contact:3d} "
+          f"steps, (V_f/V_i)^2 = {i.energy_ratio:.4f}; by default {preflight_verdict(i.steps_per_contact)}")
+print(f"{len(warned)} AccuracyWarnings; the first: {warned[0].message}")
 
 # %% [markdown]
 # For an A disc on a bed of the same 1.5e8 N/m (K_n = 7.5e7 N/m) the limit is 4.062 ms, √3 below the
@@ -289,6 +309,16 @@ for f, i in zip(SAFETY, impacts, strict=True):
 # stable there: the normal mode alone has √3 of margin.) Since both the contact's duration and the
 # limit scale as √(m/K), the number of steps per impact does not depend on the size or the
 # stiffness of the grains (Exercise 3), and neither does the accuracy bought by `dt_safety`.
+#
+# So the pre-flight check judges accuracy as well as stability: it counts the steps per contact,
+# T / Δt with T = π√(m_eff/K) (π√3 / (2 dt_safety) for a disc), warns below 10 (an
+# `AccuracyWarning`: one impact may be off by up to 2.4 %) and refuses below 6
+# (`min_steps_per_contact`, a `PreflightError`: up to 18 % off, and energy created). For discs that
+# is a warning above dt_safety = 0.27 and a refusal above 0.45: 0.4 is warned, 0.7 and 1.0 are
+# refused (the grey bands of the figure). The cell above asked for them anyway with
+# `min_steps_per_contact=0`, the switch for a study of the scheme itself, and collected the
+# warnings it still gets instead of letting each cell print them; in a simulation of your own, keep
+# the default and heed the warning.
 
 # %%
 figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
@@ -303,6 +333,12 @@ for f, i in zip(SAFETY, impacts, strict=True):
     right.annotate(f"{i.steps_in_contact} steps", (f, i.energy_ratio), textcoords="offset points", xytext=(-14, 8),
                    fontsize=8)
 right.axhline(1.0, color="0.6", lw=1)
+per_unit_safety = sim.preflight_report.contact_period / sim.preflight_report.stability_limit  # steps x dt_safety
+warned_from, refused_from = (per_unit_safety / n for n in (timestep.ACCURATE_STEPS_PER_CONTACT,
+                                                           timestep.MIN_STEPS_PER_CONTACT))
+right.axvspan(warned_from, refused_from, color="0.93", label="warned: < 10 steps per contact")
+right.axvspan(refused_from, max(SAFETY) * 1.1, color="0.82", label="refused: < 6 steps per contact")
+right.legend(fontsize=8, loc="upper left")
 right.set_xlabel(r"$\Delta t$ / $\Delta t_{crit}$ (dt_safety)")
 right.set_ylabel("$(V_f/V_i)^2$ of one elastic impact")
 right.set_title("Stable is not accurate: one impact at coarser steps")
@@ -776,9 +812,10 @@ assert accepted(1.01 * needed) and not accepted(0.99 * needed)
 # %% [markdown]
 # **Exercise 3 — steps per impact do not depend on the grains.** Run one elastic impact
 # (`normal_impact`) for grains of very different size and stiffness, against the bed and head-on
-# between two grains (`against_wall=False`), at the time step `SAFETY` of the stability limit. The
-# checkpoint: each lasts π√3 / (2 × SAFETY) steps (27.2 at the default 0.1), to within one step.
-# Why √3? Why can the engine choose dt_safety once for every material?
+# between two grains (`against_wall=False`), at the time step `SAFETY` of the stability limit (up to
+# 0.45: a coarser one is refused, and above 0.27 each impact is warned, as above). The checkpoint:
+# each lasts π√3 / (2 × SAFETY) steps (27.2 at the default 0.1), to within one step. Why √3? Why
+# can the engine choose dt_safety once for every material?
 
 # %%
 SAFETY = 0.1

@@ -13,13 +13,16 @@ from pydem_edu.bodies import Disc
 from pydem_edu.damping import Damping
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
+from pydem_edu.timestep import MIN_STEPS_PER_CONTACT
 from pydem_edu.walls import Segment
 
 
 @dataclass
 class ImpactResult:
     """energy_ratio (V_f/V_i)^2 of the normal velocity; duration [s] of the contact; max_overlap [m];
-    steps_in_contact; dt [s]; effective_mass [kg]; contact_stiffness K_n [N/m]."""
+    steps_in_contact; dt [s]; effective_mass [kg]; contact_stiffness K_n [N/m]; steps_per_contact:
+    the pre-flight's count T / dt (:attr:`~pydem_edu.timestep.TimeStepReport.steps_per_contact`), what
+    it refuses below ``min_steps_per_contact`` and warns about below 10."""
 
     energy_ratio: float
     duration: float
@@ -28,6 +31,7 @@ class ImpactResult:
     dt: float
     effective_mass: float
     contact_stiffness: float
+    steps_per_contact: float
 
 
 def normal_impact(
@@ -40,12 +44,19 @@ def normal_impact(
     dt_safety: float = 0.1,
     dt: float | None = None,
     damping: Damping | None = None,
+    min_steps_per_contact: float = MIN_STEPS_PER_CONTACT,
 ) -> ImpactResult:
     """A disc hits a wall (or a twin disc head-on) at ``speed`` [m/s], without gravity or friction.
 
     Disc and wall have the same stiffness ``kn`` [N/m], so the contact stiffness is kn/2 (eq 1);
     for two discs the approach speed is ``speed`` and m_eff = m/2.  The contact's start and end
     times are interpolated linearly inside the first and last steps with an overlap.
+
+    ``dt_safety``, ``dt``, ``damping`` and ``min_steps_per_contact`` go to the
+    :class:`~pydem_edu.simulation.Simulation`, whose pre-flight refuses fewer than
+    ``min_steps_per_contact`` steps per contact (6: dt_safety above 0.45) and warns
+    (AccuracyWarning) below 10 (dt_safety above 0.27).  A study of the error at coarse steps passes
+    ``min_steps_per_contact=0``, and gets the warning.
     """
     material = Material(density=density, kn=kn, ks=kn, friction_deg=0.0)
     gap = 1e-3 * radius
@@ -58,7 +69,7 @@ def normal_impact(
         walls = []
     model = ContactModel(normal_law, Frictionless())
     sim = Simulation(bodies, walls, model, model, gravity=(0.0, 0.0), dt=dt, dt_safety=dt_safety,
-                     damping=damping, track_energy=False)
+                     damping=damping, track_energy=False, min_steps_per_contact=min_steps_per_contact)
     mass = float(sim.bodies.mass[0])
     effective_mass = mass if against_wall else 0.5 * mass
     contact_stiffness = 0.5 * kn
@@ -85,4 +96,5 @@ def normal_impact(
         raise RuntimeError(f"the contact did not end within {limit} steps (a law that latches?)")
     normal_speed = -sim.bodies.velocity[0, 1] if against_wall else -(sim.bodies.velocity[0, 1] - sim.bodies.velocity[1, 1])
     ratio = (normal_speed / speed) ** 2 if normal_speed < 0.0 else 0.0
-    return ImpactResult(float(ratio), float(end - start), max_overlap, steps_in, sim.dt, effective_mass, contact_stiffness)
+    return ImpactResult(float(ratio), float(end - start), max_overlap, steps_in, sim.dt, effective_mass, contact_stiffness,
+                        sim.preflight_report.steps_per_contact)
