@@ -50,12 +50,14 @@
 
 # %%
 import os
+import warnings
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from contact_laws import ContactModel, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
 from pydem_edu import Disc, Material, Segment, Simulation
+from pydem_edu.errors import AccuracyWarning
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.measure.impacts import normal_impact
 
@@ -174,6 +176,12 @@ print(f"figure: {OUT / '01_contact_laws.png'}")
 # against CR; the dashpot's force jump at touch and its tension at the end; the rebound that does
 # not depend on the speed for these laws; the error that grows with the time step. As a script, or
 # without ipywidgets, the cell draws the default impact once.
+#
+# The time step slider stops at 0.4. The engine judges a time step by the steps one contact lasts
+# (π√3 / (2 dt_safety) for a disc: 27 at the default 0.1; tutorial 3 explains it): above
+# dt_safety = 0.27, fewer than 10 steps, one impact may be off by a few percent and the engine
+# says so with an `AccuracyWarning`, which appears under the figure at the slider's last two
+# values (0.32 and 0.4); above 0.45, fewer than 6 steps, it refuses to run.
 
 # %%
 try:
@@ -198,7 +206,7 @@ def draw_impact(law="HystereticCR", CR=0.3, speed=2.0, dt_safety=0.1):
 if ipywidgets is not None:
     ipywidgets.interact(draw_impact, law=list(MAKE_LAW), CR=ipywidgets.FloatSlider(value=0.3, min=0.05, max=1.0, step=0.05),
                         speed=ipywidgets.FloatSlider(value=2.0, min=0.5, max=10.0, step=0.5),
-                        dt_safety=ipywidgets.FloatLogSlider(value=0.1, base=10, min=-2, max=-0.3, step=0.1))
+                        dt_safety=ipywidgets.FloatLogSlider(value=0.1, base=10, min=-2, max=-0.4, step=0.1))
 else:
     print(f"(V_f/V_i)^2 = {draw_impact():.4f} (the sliders need ipywidgets: pip install -e \".[notebooks]\")")
 
@@ -224,15 +232,26 @@ assert all(abs(r - CR) < 0.01 * CR for r in ratios), "eq 10: one impact returns 
 # falls. The checkpoint: the hysteretic law's error at the finest step is below 0.1 % and smaller
 # than at the coarsest. Which law converges only to first order, and why (look at its first touch
 # in docs/concepts.md)?
+#
+# The coarsest step, 0.4, is outside the range the engine counts as accurate (6.8 steps per
+# contact, fewer than 10; the sliders above): each of its three impacts is warned, on purpose, so
+# the cell collects the `AccuracyWarning`s and prints how many there were instead of three long
+# messages. Coarser than 0.45 the engine refuses (a `PreflightError`); tutorial 3 shows why.
 
 # %%
 STEPS = (0.4, 0.2, 0.1, 0.05)
-errors = {name: [abs(normal_impact(make(), dt_safety=f).energy_ratio - 0.3) / 0.3 for f in STEPS]
-          for name, make in (("HystereticCR", lambda: HystereticCR(CR=0.3)),
-                             ("WaltonBraun", lambda: WaltonBraun(CR=0.3)),
-                             ("LinearDashpot", lambda: LinearDashpot(e=0.3**0.5)))}
+with warnings.catch_warnings(record=True) as warned:  # the warnings of the 0.4 impacts (the text above)
+    warnings.simplefilter("always", AccuracyWarning)
+    impacts = {name: [normal_impact(make(), dt_safety=f) for f in STEPS]
+               for name, make in (("HystereticCR", lambda: HystereticCR(CR=0.3)),
+                                  ("WaltonBraun", lambda: WaltonBraun(CR=0.3)),
+                                  ("LinearDashpot", lambda: LinearDashpot(e=0.3**0.5)))}
+errors = {name: [abs(i.energy_ratio - 0.3) / 0.3 for i in hits] for name, hits in impacts.items()}
 for name, values in errors.items():
     print(f"{name:14s} relative error at dt_safety {STEPS}: " + ", ".join(f"{100 * e:.3f} %" for e in values))
+print("steps per contact (the engine's count, T / dt): "
+      + ", ".join(f"{i.steps_per_contact:.1f}" for i in impacts["HystereticCR"]))
+print(f"{len(warned)} AccuracyWarnings: one for each impact with fewer than 10 steps per contact")
 finest, coarsest = errors["HystereticCR"][STEPS.index(min(STEPS))], errors["HystereticCR"][STEPS.index(max(STEPS))]
 assert finest < 1e-3 and finest < coarsest
 

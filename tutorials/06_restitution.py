@@ -52,6 +52,7 @@
 # %%
 import math
 import os
+import warnings
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -60,6 +61,7 @@ import numpy as np
 from contact_laws import ContactModel, Coulomb, HystereticCR
 from pydem_edu import Disc, Material, Segment, Simulation
 from pydem_edu.bodies.shapes import ParticleShape
+from pydem_edu.errors import AccuracyWarning
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.measure.impacts import normal_impact
 from pydem_edu.plot import draw_discs, draw_walls
@@ -245,15 +247,24 @@ else:
 # compared, because between them the error need not fall at every halving (where in a step the
 # first touch and the turning point fall changes with dt: tutorial 1, Exercise 2). Change `CR`
 # and `STEPS`: how many steps does one impact last at the default?
+#
+# The coarsest step, 0.4, is 6.8 steps per contact period, fewer than the 10 the engine counts as
+# accurate (tutorial 3, the time step): its two impacts are warned (`AccuracyWarning`), as this
+# exercise means them to be, so the cell collects the warnings and prints how many there were.
+# Keep `STEPS` at or below 0.45: a coarser step, fewer than 6 steps per contact, is refused.
 
 # %%
 CR, STEPS = 0.2, (0.4, 0.2, 0.1, 0.05, 0.025)
 errors = {}
 for name, on_bed in (("grain on the bed (CRs)", True), ("grain on grain (CRd)", False)):
-    impacts = [normal_impact(HystereticCR(CR=CR), against_wall=on_bed, dt_safety=f) for f in STEPS]
+    with warnings.catch_warnings(record=True) as warned:  # the warning of the 0.4 impact (the text above)
+        warnings.simplefilter("always", AccuracyWarning)
+        impacts = [normal_impact(HystereticCR(CR=CR), against_wall=on_bed, dt_safety=f) for f in STEPS]
     errors[name] = [abs(i.energy_ratio - CR) / CR for i in impacts]
     print(f"{name:23s} dt_safety {STEPS}: error " + ", ".join(f"{100 * e:.3f} %" for e in errors[name])
-          + "; steps in contact " + ", ".join(str(i.steps_in_contact) for i in impacts))
+          + "; steps in contact " + ", ".join(str(i.steps_in_contact) for i in impacts)
+          + "; steps per contact period " + ", ".join(f"{i.steps_per_contact:.1f}" for i in impacts)
+          + f" ({len(warned)} AccuracyWarning: fewer than 10)")
 finest, coarsest = STEPS.index(min(STEPS)), STEPS.index(max(STEPS))
 assert all(e[finest] < 1e-3 and e[finest] < e[coarsest] for e in errors.values())
 
