@@ -36,11 +36,11 @@ from pydem_edu.progress import ProgressBar
 from pydem_edu.recorders import Recorder
 from pydem_edu.stages import BondStage, DiscPairContacts, DiscPositions, DiscWallContacts, Gravity, compiled_loop
 from pydem_edu.stages.contacts_in_force import ContactArrays, contacts_in_force
-from pydem_edu.state import BodyArrays, BondArrays, assemble
+from pydem_edu.state import BodyArrays, BondArrays, DiscArrays, assemble
 from pydem_edu.validation import require_count, require_in_range, require_number, require_positive, require_vector
 from pydem_edu.walls import Wall, WallArrays
 
-__all__ = ["ContactArrays", "Simulation"]
+__all__ = ["ContactArrays", "Simulation", "preflight_report"]
 
 #: the choices of ``Simulation(on_energy_created=...)``
 ENERGY_CREATED_ACTIONS = ("warn", "raise", "ignore")
@@ -424,14 +424,8 @@ class Simulation:
         )
 
     def _analyse_timestep(self) -> timestep.TimeStepReport:
-        return timestep.analyse(
-            self.bodies.mass, self.bodies.inertia, self.bodies.reach, self.bodies.fixed,
-            self.discs.body, self.discs.radius, self.discs.kn, self.discs.ks,
-            self._wall_arrays.kn, self._wall_arrays.ks,
-            self.particle_model.stiffness_factor(), self.wall_model.stiffness_factor(),
-            float(np.hypot(*self.gravity)), len(self.bonds) > 0,
-            self.particle_model.rest_stiffness_fraction(), self.wall_model.rest_stiffness_fraction(),
-        )
+        return _analyse(self.bodies, self.discs, self._wall_arrays, self.particle_model, self.wall_model, self.gravity,
+                        len(self.bonds) > 0)
 
     # ------------------------------------------------------------------ geometry
     def _disc_positions(self) -> np.ndarray:
@@ -509,3 +503,37 @@ class Simulation:
         return self.energy.book_step(self.bodies, velocity_before, omega_before, self.integrator.velocities_at_half_step,
                                      self._potential, self._pairs.stored[0] + self._wall_contacts.stored[0],
                                      self._pairs.stored[1] + self._wall_contacts.stored[1])
+
+
+def _analyse(bodies: BodyArrays, discs: DiscArrays, walls: WallArrays, particle_model: ContactModel,
+             wall_model: ContactModel, gravity: np.ndarray, has_bonds: bool) -> timestep.TimeStepReport:
+    """:func:`timestep.analyse` of assembled bodies, discs and walls under the two contact models."""
+    return timestep.analyse(
+        bodies.mass, bodies.inertia, bodies.reach, bodies.fixed, discs.body, discs.radius, discs.kn, discs.ks,
+        walls.kn, walls.ks, particle_model.stiffness_factor(), wall_model.stiffness_factor(),
+        float(np.hypot(*gravity)), has_bonds, particle_model.rest_stiffness_fraction(),
+        wall_model.rest_stiffness_fraction(),
+    )
+
+
+def preflight_report(
+    bodies: Sequence[Body],
+    walls: Sequence[Wall] = (),
+    particle_model: ContactModel | None = None,
+    wall_model: ContactModel | None = None,
+    gravity: Sequence[float] = (0.0, -9.81),
+) -> timestep.TimeStepReport:
+    """The pre-flight analysis ``Simulation(bodies, walls, particle_model, wall_model, gravity=gravity)``
+    would make (stability limit, contact period and duration, self-weight overlap; no dt), computed the
+    same way without building the simulation: nothing is searched for contacts or checked for overlaps.
+
+    A scenario calls it on two particles of its shape before anything is packed, to refuse a
+    ``dt_safety`` the simulation built after the packing would refuse
+    (:func:`pydem_edu.timestep.require_dt_safety`: the steps per contact do not depend on the size).
+    """
+    arrays, discs, bonds, _ = assemble(list(bodies))
+    particle_model = particle_model or ContactModel(LinearElastic(), Coulomb())
+    wall_model = wall_model or particle_model
+    wall_arrays = WallArrays.from_walls(list(walls), smallest_linked_arc=float(discs.radius.max()))
+    return _analyse(arrays, discs, wall_arrays, particle_model, wall_model, require_vector("gravity", gravity),
+                    len(bonds) > 0)

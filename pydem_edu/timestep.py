@@ -67,6 +67,17 @@ class TimeStepReport:
         """contact_period / dt: the time steps in one impact along the stiffest branch (inf before dt is set)."""
         return math.inf if self.dt is None else self.contact_period / self.dt
 
+    @property
+    def steps_at_stability_limit(self) -> float:
+        """contact_period / stability_limit: the steps per contact at dt = dt_crit; ``dt_safety`` f gives
+        this / f.  Both times scale as sqrt(m/K) (the bodies' inverse effective mass w grows as 1/m for
+        one shape at any size), so the ratio depends on the shapes of the bodies, the ratios of their
+        stiffnesses and the laws, not on the bodies' size or density: pi sqrt(3) / 2 = 2.72 for discs.
+        nan where there is nothing to count (no mobile body, or a stiffness too large for a float)."""
+        if not self.stability_limit > 0.0 or not math.isfinite(self.stability_limit):
+            return math.nan
+        return self.contact_period / self.stability_limit
+
     def lines(self) -> list[str]:
         out = [
             f"stability limit dt_crit = {self.stability_limit:.4g} s; "
@@ -240,6 +251,34 @@ def check_accuracy(report: TimeStepReport, minimum: float = MIN_STEPS_PER_CONTAC
         f"(docs/concepts.md, time step).  For {ACCURATE_STEPS_PER_CONTACT:g} steps use {fix(ACCURATE_STEPS_PER_CONTACT)}",
         AccuracyWarning, stacklevel=3,
     )
+
+
+def require_dt_safety(dt_safety: float, report: TimeStepReport, setting: str,
+                      minimum: float = MIN_STEPS_PER_CONTACT) -> float:
+    """Refuse (PreflightError), before a set-up is built, a ``dt_safety`` that would leave fewer than
+    ``minimum`` steps per contact, what ``Simulation(dt_safety=...)`` would refuse once it is built;
+    return the steps per contact it gives.
+
+    ``report``: the pre-flight analysis of bodies of the set-up's shapes and materials, at any size
+    (:func:`pydem_edu.simulation.preflight_report`): the steps per contact,
+    ``report.steps_at_stability_limit / dt_safety``, do not depend on the bodies' size, so two
+    bodies stand for a packing of thousands, before it is packed.  ``setting`` names the bodies and
+    the laws in the message.  Only the refusal: the Simulation built later warns (AccuracyWarning)
+    below ``ACCURATE_STEPS_PER_CONTACT``.
+    """
+    steps = report.steps_at_stability_limit / dt_safety
+    if steps < minimum:  # nan (nothing to count) passes: the Simulation judges it
+        raise PreflightError(
+            f"dt_safety = {dt_safety:g} gives {steps:.3g} steps per contact for {setting} (the shortest contact "
+            f"period T = pi sqrt(m_eff/(f K_n)) over dt); allowed: at least {minimum:g} (min_steps_per_contact), "
+            f"dt_safety <= {report.steps_at_stability_limit / minimum:.3g}.  With fewer, one impact's (V_f/V_i)^2 "
+            "is off by up to 18 % at 6 steps and 82 % at 5, and the time integration creates energy "
+            f"(docs/concepts.md, time step): the simulation would refuse it once built.  The default "
+            f"dt_safety = 0.1 gives {report.steps_at_stability_limit / 0.1:.3g} steps; up to dt_safety = "
+            f"{report.steps_at_stability_limit / ACCURATE_STEPS_PER_CONTACT:.3g} ({ACCURATE_STEPS_PER_CONTACT:g} "
+            "steps) the simulation does not warn"
+        )
+    return steps
 
 
 def check_finite(bodies: BodyArrays, step: int, time: float) -> None:

@@ -7,12 +7,14 @@ older ones).
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
 from pydem_edu import Clump, Cluster, Disc, validation
 from pydem_edu.bodies.shapes import ParticleShape
-from pydem_edu.errors import InputError, UnknownNameError
+from pydem_edu.errors import InputError, PreflightError, UnknownNameError
 from pydem_edu.scenarios import avalanche
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 from pydem_edu.scenarios.chute import ChuteScenario
@@ -98,6 +100,27 @@ def test_a_sweep_with_a_negative_seed_is_refused_before_any_run(tmp_path):
     path = tmp_path / "seeds.toml"
     path.write_text('[sweep]\nbase = "model3"\nquick = true\n[grid]\nseed = [0, -1]\n')
     with pytest.raises(InputError, match=r"run #2 \{'seed': -1\}: seed = -1 must be an integer >= 0"):
+        load_sweep(path)
+
+
+# ---------------------------------------------------------------------- the time step
+@pytest.mark.parametrize("cls", SCENARIO_CLASSES, ids=lambda cls: cls.__name__)
+def test_a_dt_safety_the_simulation_would_refuse_is_refused_when_the_scenario_is_built(cls):
+    """dt_safety = 0.6 was accepted by every kind (the range was (0, 1]) and refused only by the
+    Simulation built after the packing (4.5 steps per contact for discs, 5.0-5.3 for clumps, fewer than
+    min_steps_per_contact = 6): the scenario now refuses it, naming the steps and the largest dt_safety."""
+    with pytest.raises(PreflightError) as error:
+        _default(cls).replace(dt_safety=0.6)
+    message = str(error.value)
+    assert re.search(r"dt_safety = 0\.6 gives [45]\.\d+ steps per contact", message), message
+    assert "at least 6 (min_steps_per_contact), dt_safety <= 0." in message
+    assert _default(cls).replace(dt_safety=0.25).dt_safety == 0.25  # within the accurate range: accepted
+
+
+def test_a_sweep_with_a_coarse_time_step_is_refused_before_any_run(tmp_path):
+    path = tmp_path / "time_steps.toml"
+    path.write_text('[sweep]\nbase = "model3"\nquick = true\n[grid]\ndt_safety = [0.1, 0.6]\n')
+    with pytest.raises(PreflightError, match=r"run #2 \{'dt_safety': 0\.6\}: dt_safety = 0\.6 gives 5\.3 steps"):
         load_sweep(path)
 
 

@@ -4,13 +4,16 @@ contact for the contact law to be what it says, is refused before anything runs.
 import math
 import warnings
 
+import numpy as np
 import pytest
 
 from contact_laws import ContactModel, Coulomb, HystereticCR, LinearElastic, WaltonBraun
 from pydem_edu import Disc, Material, Segment, Simulation
 from pydem_edu.errors import AccuracyWarning, InputError, PreflightError
 from pydem_edu.measure.impacts import normal_impact
-from pydem_edu.scenarios.avalanche import AvalancheScenario
+from pydem_edu.packing.redf import Packing
+from pydem_edu.scenarios.avalanche import AvalancheScenario, build
+from pydem_edu.scenarios.chute import ChuteScenario, build_chute
 from pydem_edu.timestep import contact_duration, minimum_stiffness
 
 R = 0.3
@@ -128,3 +131,43 @@ def test_contact_duration_is_the_measured_one(law):
         omega = math.sqrt(measured.contact_stiffness / measured.effective_mass)
         expected += (1.0 - law.CR) / (math.sqrt(law.CR) * omega)
     assert measured.duration == pytest.approx(expected, rel=0.01)
+
+
+# ---------------------------------------------------------------- a scenario's steps per contact, before packing
+
+def _spread_out(shape, scenario, count: int = 12) -> Packing:
+    """A stand-in for a REDF packing: ``count`` particles of ``shape`` at sizes drawn like REDF's
+    (uniform in [1 - d, 1 + d]), on a grid far above the site, so that nothing touches: what the
+    pre-flight sees of a packing is the particles' masses and inertias, not their places."""
+    rng = np.random.default_rng(7)
+    scales = rng.uniform(1.0 - scenario.dispersity, 1.0 + scenario.dispersity, count)
+    spacing = 4.0 * shape.reach * (1.0 + scenario.dispersity)
+    positions = np.array([(spacing * (k % 4), 1e4 + spacing * (k // 4)) for k in range(count)])
+    square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    return Packing(shape, square, scales, positions, rng.uniform(0.0, math.pi, count), 0.2, 0.2, 0.0, [0.0] * 4, 0.0)
+
+
+@pytest.mark.parametrize("changes", [
+    {"particle_type": "A"}, {"particle_type": "B", "normal_law": "walton_braun", "CRd": 1.0, "CRs": 0.5, "kn": 2e8, "ks": 4e8, "kn_bed": 1e9},
+    {"particle_type": "C"}, {"particle_type": "C", "type_c_body": "cluster", "normal_law": "linear_dashpot"},
+    {"particle_type": "B", "particle_scale": 3.0, "kn": 6e8, "ks": 2e8, "kn_bed": 1e9, "ks_bed": 4e8, "dt_safety": 0.3},
+], ids=["A", "B_walton_braun", "C_clump", "C_cluster_dashpot", "B_quick_stiffnesses"])
+def test_an_avalanche_knows_its_steps_per_contact_before_packing(changes):
+    """The scenario refuses a dt_safety at construction from two particles at the paper's size
+    (AvalancheParameters.steps_per_contact): the count must be the Simulation's own after packing,
+    at other sizes and any stiffnesses, or the scenario refuses what would run, or lets through what
+    the Simulation then refuses.  The steps depend on the stiffnesses only through their ratios, where
+    two springs set the period and the limit: with Walton-Braun at CRs = 0.5 < CRd the bed's stiffer
+    unloading sets both, its tangential spring (ks = 2 kn) the limit, so kn_bed counts."""
+    scenario = AvalancheScenario.from_preset("model3", **changes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AccuracyWarning)  # dt_safety 0.3 is warned: not what is tested here
+        sim, _ = build(scenario, _spread_out(scenario.shape, scenario))
+    assert scenario.steps_per_contact() == pytest.approx(sim.preflight_report.steps_per_contact, rel=1e-12)
+
+
+@pytest.mark.parametrize("preset", ChuteScenario.presets())
+def test_a_chute_knows_its_steps_per_contact_before_packing(preset):
+    scenario = ChuteScenario.from_preset(preset, kn=3e6, kn_bed=2e6, particle_scale=2.0)
+    sim, _ = build_chute(scenario, _spread_out(scenario.shape, scenario))
+    assert scenario.steps_per_contact() == pytest.approx(sim.preflight_report.steps_per_contact, rel=1e-12)

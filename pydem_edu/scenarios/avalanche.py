@@ -47,7 +47,7 @@ from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, fill_count, polygon_area, redf_pack
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
-from pydem_edu.scenarios.preparation import settle
+from pydem_edu.scenarios.preparation import particles_time_step_report, settle
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment, Wall
@@ -124,6 +124,9 @@ class AvalancheParameters:
     ``dt_safety``: the time step as a fraction of the stability limit, 0.1 by default (the
     engine's).  0.25 keeps one impact's CR within 0.35 % but let clumps in the quick models 5, 8,
     8b and 9 interpenetrate (overlaps > 1.5 radii between particles): not safe in dense flows.
+    A dt_safety that leaves fewer than 6 steps per contact, which the simulation would refuse after
+    packing, is refused when the scenario is built: above 0.45 for A discs and C clusters, 0.50 for
+    B clumps, 0.53 for C clumps (the steps do not depend on the particles' size; ``_check_time_step``).
     ``type_c_body``: how a C particle (0.3 m + 0.225 m discs, "jointed together by rigid contact
     laws") is built: "clump" (default: a rigid body, exactly rigid) or "cluster" (two bodies and an
     unbreakable elastic bond).  The bonded version stores the bond's vibration energy without
@@ -200,6 +203,7 @@ class AvalancheParameters:
         # NumPy's default_rng, which REDF draws from, takes no negative seed
         require_count("seed", self.seed, minimum=0)
         self._check_stiffness()
+        self._check_time_step()
 
     def _check_stiffness(self) -> None:
         """Refuse, before any packing, a stiffness under which the largest grain would sink more
@@ -225,6 +229,31 @@ class AvalancheParameters:
                 f"particle ({mass:.4g} kg) would sink {sink} into its support under its own weight{secant} (allowed: "
                 f"{limit:g} radii).  The smallest workable stiffness is kn = kn_bed = {needed:.3g} N/m; the printed "
                 "Table 1 value 1.5e3 N/m is unusable (docs/paper-notes.md, stiffness)")
+
+    def _check_time_step(self) -> None:
+        """Refuse, before any packing, a ``dt_safety`` the simulation built after the packing would refuse
+        (fewer than 6 steps per contact: dt_safety above 0.45 for type A discs and C clusters, 0.50 for
+        B clumps, 0.53 for C clumps; :func:`~pydem_edu.timestep.require_dt_safety`)."""
+        timestep.require_dt_safety(self.dt_safety, self._time_step_report(),
+                                   f"type {self.particle_type} particles ({self._body_kind}s) with {self.normal_law}")
+
+    def steps_per_contact(self) -> float:
+        """The time steps per contact period (T / dt, what the pre-flight counts) of the simulation this
+        scenario builds, known before packing: exact, they do not depend on the particles' sizes
+        (:func:`~pydem_edu.scenarios.preparation.particles_time_step_report`).  27.2 at the default
+        dt_safety for discs."""
+        return self._time_step_report().steps_at_stability_limit / self.dt_safety
+
+    @property
+    def _body_kind(self) -> str:
+        """"disc", "clump" or "cluster": how the particles are built (type C by ``type_c_body``)."""
+        return "clump" if (self.particle_type == "C" and self.type_c_body == "clump") else PARTICLE_TYPES[self.particle_type].kind
+
+    def _time_step_report(self) -> timestep.TimeStepReport:
+        """The pre-flight analysis of two particles at the paper's size and the bed (the steps do not depend on the size)."""
+        particle_model, wall_model = self.contact_models()
+        shape = ParticleShape(self._body_kind, PARTICLE_TYPES[self.particle_type].discs)
+        return particles_time_step_report(shape, self.rock, self.bed, particle_model, wall_model)
 
     def _check_release_size(self) -> None:
         """Refuse, before any packing, a release region that REDF would fill with fewer than

@@ -36,6 +36,7 @@ import numpy as np
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
 from contact_laws.registry import make as make_law
+from pydem_edu import timestep
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import NoDamping
 from pydem_edu.errors import InputError, UnknownNameError
@@ -43,6 +44,7 @@ from pydem_edu.materials import Material
 from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.preparation import particles_time_step_report
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment, Wall, slope_arc_flat
@@ -182,6 +184,10 @@ class ChuteScenario:
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
         # NumPy's default_rng, which REDF draws from, takes no negative seed
         require_count("seed", self.seed, minimum=0)
+        # a dt_safety the simulation built after the packing would refuse (fewer than 6 steps per
+        # contact: above 0.45 for the glass discs, 0.50 for the vestolen clumps), refused before packing
+        timestep.require_dt_safety(self.dt_safety, self._time_step_report(),
+                                   f"{self.material} particles ({LAB_MATERIALS[self.material].shape.kind}s)")
         # the particles simulated (``count``) before anything is packed: refused past the machine's memory
         scale_squared = self.particle_scale**2
         simulated = self.particle_count / scale_squared if scale_squared > 0.0 else math.inf
@@ -235,6 +241,18 @@ class ChuteScenario:
         return asdict(self)
 
     # ------------------------------------------------------------------ derived parts
+    def steps_per_contact(self) -> float:
+        """The time steps per contact period (T / dt, what the pre-flight counts) of the simulation this
+        scenario builds, known before packing: exact, they do not depend on the particles' sizes
+        (:func:`~pydem_edu.scenarios.preparation.particles_time_step_report`)."""
+        return self._time_step_report().steps_at_stability_limit / self.dt_safety
+
+    def _time_step_report(self) -> timestep.TimeStepReport:
+        """The pre-flight analysis of two particles at the experiment's size and the lining."""
+        particle_model, bed_model = self.contact_models()
+        return particles_time_step_report(LAB_MATERIALS[self.material].shape, self.particle, self.lining,
+                                          particle_model, bed_model)
+
     @property
     def shape(self) -> ParticleShape:
         base = LAB_MATERIALS[self.material].shape

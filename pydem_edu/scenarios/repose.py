@@ -49,6 +49,7 @@ import numpy as np
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import ContactModel
 from contact_laws.registry import make as make_law
+from pydem_edu import timestep
 from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import NoDamping
@@ -57,6 +58,7 @@ from pydem_edu.materials import Material
 from pydem_edu.packing.redf import redf_pack
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.preparation import particles_time_step_report
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment, Wall
@@ -145,6 +147,10 @@ class ReposeScenario:
         if self.pour_procedure not in POUR_PROCEDURES:
             raise InputError(f"pour_procedure = {self.pour_procedure!r}; valid: {', '.join(POUR_PROCEDURES)}")
         require_in_range("wedge_aspect", self.wedge_aspect, 0.5, 10.0)
+        # a dt_safety the simulation built after the packing would refuse (fewer than 6 steps per
+        # contact: above 0.45 for the glass discs, 0.50 for the vestolen clumps), refused before packing
+        timestep.require_dt_safety(self.dt_safety, self._time_step_report(),
+                                   f"{self.material} particles ({self.shape.kind}s)")
         require_memory(f"count = {self.count}", self.count, len(self.shape.discs))  # before anything is packed
 
     @classmethod
@@ -181,6 +187,18 @@ class ReposeScenario:
 
     def as_dict(self) -> dict:
         return asdict(self) | {"phi_m": self.friction_deg, "CRd": self.rebound}
+
+    def steps_per_contact(self) -> float:
+        """The time steps per contact period (T / dt, what the pre-flight counts) of the simulation this
+        scenario builds, known before packing: exact, they do not depend on the particles' sizes
+        (:func:`~pydem_edu.scenarios.preparation.particles_time_step_report`)."""
+        return self._time_step_report().steps_at_stability_limit / self.dt_safety
+
+    def _time_step_report(self) -> timestep.TimeStepReport:
+        """The pre-flight analysis of two particles and a wall (the hopper's, the lid's and the end walls'
+        stiffness is the particles'; the base's fixed discs are particles)."""
+        walls = Material(kn=self.kn, ks=self.ks, friction_deg=0.0)
+        return particles_time_step_report(self.shape, self.particle, walls, self.contact_model(), self.contact_model())
 
     @property
     def friction_deg(self) -> float:
