@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pydem_edu import timestep
+from pydem_edu.errors import PreflightError
 from pydem_edu.validation import require_in_range, require_positive
 from pydem_edu.walls import WallArrays
 
@@ -30,11 +32,27 @@ def scale_bodies(sim: Simulation, factor: float) -> None:
     Disc radii and offsets are multiplied by ``factor``, masses by factor^2 and moments of
     inertia by factor^4 (same density, unit thickness); positions, angles and velocities are
     kept, so contacts overlap more (factor > 1) and push the bodies apart on the next steps.
-    Bond rest overlaps and widths scale with the discs.  The time step is kept; it is
-    checked again against the new stability limit (a larger body only raises the limit).
+    Bond rest overlaps and widths scale with the discs.  The time step is kept, and the scaled
+    bodies are checked as the constructor checks them, before anything changes (a refused scaling,
+    PreflightError, leaves the simulation as it was): against the new stability limit and the
+    self-weight overlap, and, when they shrink (factor < 1), for the steps per contact.  A contact
+    period scales as sqrt(m) = factor, so a shrink by 0.2 takes the default 27 steps per contact
+    to 5.4, fewer than ``min_steps_per_contact`` (refused); below 10 it is warned (AccuracyWarning).
+    Growing bodies only adds steps and raises the limit.
     """
     factor = require_positive("factor", factor)
     b, d = sim.bodies, sim.discs
+    report = sim._analyse_timestep(replace(b, mass=b.mass * factor**2, inertia=b.inertia * factor**4, reach=b.reach * factor),
+                                   replace(d, radius=d.radius * factor))
+    report.dt = sim.dt
+    try:
+        timestep.check(report, sim.dt, sim.max_self_weight_overlap)
+        if factor < 1.0:
+            # a Simulation saved before the accuracy check has no min_steps_per_contact: the default
+            minimum = getattr(sim, "min_steps_per_contact", timestep.MIN_STEPS_PER_CONTACT)
+            timestep.check_accuracy(report, minimum, stacklevel=4)  # the warning names the caller of sim.scale_bodies
+    except PreflightError as error:
+        raise PreflightError(f"scale_bodies(factor = {factor:g}) refused, the bodies left as they were: {error}") from None
     d.radius *= factor
     d.offset *= factor
     b.mass *= factor**2
@@ -44,9 +62,6 @@ def scale_bodies(sim: Simulation, factor: float) -> None:
     b.reach *= factor
     sim.bonds.rest_overlap *= factor
     sim.bonds.radius *= factor
-    report = sim._analyse_timestep()
-    report.dt = sim.dt
-    timestep.check(report, sim.dt, sim.max_self_weight_overlap)
     sim.preflight_report = report
     largest = float(sim.discs.radius.max())
     walls = sim._wall_arrays

@@ -409,7 +409,8 @@ class Simulation:
     def scale_bodies(self, factor: float) -> None:
         """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion):
         radii and offsets x factor, masses x factor^2, inertias x factor^4, the time step kept and
-        checked again (:func:`pydem_edu.preparation.scale_bodies`)."""
+        checked again as at construction, stability, self-weight and (shrinking) the steps per contact,
+        before anything changes (:func:`pydem_edu.preparation.scale_bodies`)."""
         preparation.scale_bodies(self, factor)
 
     def set_friction(self, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
@@ -423,9 +424,11 @@ class Simulation:
             f"{len(self.walls)} walls, dt={self.dt:.3g} s, t={self.time:.4g} s)"
         )
 
-    def _analyse_timestep(self) -> timestep.TimeStepReport:
-        return _analyse(self.bodies, self.discs, self._wall_arrays, self.particle_model, self.wall_model, self.gravity,
-                        len(self.bonds) > 0)
+    def _analyse_timestep(self, bodies: BodyArrays | None = None, discs: DiscArrays | None = None) -> timestep.TimeStepReport:
+        """The pre-flight analysis of this simulation, or of it with other ``bodies`` and ``discs``
+        (a change checked before it is made: :func:`pydem_edu.preparation.scale_bodies`)."""
+        return _analyse(self.bodies if bodies is None else bodies, self.discs if discs is None else discs,
+                        self._wall_arrays, self.particle_model, self.wall_model, self.gravity, len(self.bonds) > 0)
 
     # ------------------------------------------------------------------ geometry
     def _disc_positions(self) -> np.ndarray:

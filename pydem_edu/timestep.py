@@ -218,12 +218,14 @@ def check(report: TimeStepReport, dt: float, max_overlap_ratio: float) -> None:
         )
 
 
-def check_accuracy(report: TimeStepReport, minimum: float = MIN_STEPS_PER_CONTACT, dt_safety: float | None = None) -> None:
+def check_accuracy(report: TimeStepReport, minimum: float = MIN_STEPS_PER_CONTACT, dt_safety: float | None = None,
+                   stacklevel: int = 3) -> None:
     """Raise PreflightError if the time step leaves fewer than ``minimum`` steps per contact period
     (``report.steps_per_contact``), warn (AccuracyWarning) below ``ACCURATE_STEPS_PER_CONTACT``.
 
     ``dt_safety``: the fraction of the stability limit the dt was chosen as (None for an explicit dt),
-    named in the message with the value that would give enough steps.
+    named in the message with the value that would give enough steps.  ``stacklevel``: the warning's,
+    counted from here (3: the caller of the function that calls this one, a Simulation's maker).
     """
     steps = report.steps_per_contact
     if steps >= max(minimum, ACCURATE_STEPS_PER_CONTACT):
@@ -249,7 +251,7 @@ def check_accuracy(report: TimeStepReport, minimum: float = MIN_STEPS_PER_CONTAC
         f"{what}, fewer than {ACCURATE_STEPS_PER_CONTACT:g}: one impact's (V_f/V_i)^2 may be off by up to 2.4 % at 10 "
         "steps and 18 % at 6 "
         f"(docs/concepts.md, time step).  For {ACCURATE_STEPS_PER_CONTACT:g} steps use {fix(ACCURATE_STEPS_PER_CONTACT)}",
-        AccuracyWarning, stacklevel=3,
+        AccuracyWarning, stacklevel=stacklevel,
     )
 
 

@@ -148,7 +148,8 @@ def _spread_out(shape, scenario, count: int = 12) -> Packing:
 
 
 @pytest.mark.parametrize("changes", [
-    {"particle_type": "A"}, {"particle_type": "B", "normal_law": "walton_braun", "CRd": 1.0, "CRs": 0.5, "kn": 2e8, "ks": 4e8, "kn_bed": 1e9},
+    {"particle_type": "A"},
+    {"particle_type": "B", "normal_law": "walton_braun", "CRd": 1.0, "CRs": 0.5, "kn": 2e8, "ks": 4e8, "kn_bed": 1e9},
     {"particle_type": "C"}, {"particle_type": "C", "type_c_body": "cluster", "normal_law": "linear_dashpot"},
     {"particle_type": "B", "particle_scale": 3.0, "kn": 6e8, "ks": 2e8, "kn_bed": 1e9, "ks_bed": 4e8, "dt_safety": 0.3},
 ], ids=["A", "B_walton_braun", "C_clump", "C_cluster_dashpot", "B_quick_stiffnesses"])

@@ -8,6 +8,7 @@ import pytest
 
 from contact_laws import ContactModel, Coulomb, Frictionless, LinearElastic
 from pydem_edu import Clump, CundallLocalDamping, Disc, Material, NoDamping, Segment, Simulation, VelocityVerlet
+from pydem_edu.errors import AccuracyWarning, PreflightError
 
 ROCK = Material(density=3283.0, kn=1.5e8, ks=1.5e8, friction_deg=40.0)
 R = 0.3
@@ -46,6 +47,29 @@ def test_scale_bodies_restarts_velocity_verlet():
     fresh = Simulation([Disc(R * 1.001, ROCK, position=sim.bodies.position[0], velocity=sim.bodies.velocity[0])],
                        floor, ELASTIC, integrator=VelocityVerlet(), dt=sim.dt)
     np.testing.assert_allclose(_one_step_velocity(sim), _one_step_velocity(fresh), rtol=1e-12, atol=1e-15)
+
+
+def test_shrinking_bodies_is_checked_for_the_steps_per_contact_as_the_constructor_checks_them():
+    """A contact period scales as sqrt(m), as the bodies' size, with dt kept: shrinking the default
+    disc (27.2 steps per contact) by 0.2 leaves 5.44 steps, which Simulation(dt=sim.dt) refuses; the
+    scaling is refused too, and leaves the disc as it was.  By 0.3 (8.16 steps) it is warned, as
+    the constructor warns; the report is the shrunk disc's.  min_steps_per_contact = 0 lets a study
+    shrink further, still warned."""
+    floor = [Segment((-2.0, 0.0), (2.0, 0.0), ROCK)]
+    sim = Simulation([Disc(R, ROCK, position=(0.0, 1.0))], floor, ELASTIC)
+    with pytest.raises(PreflightError, match=r"5\.44 steps per contact"):
+        Simulation([Disc(0.2 * R, ROCK, position=(0.0, 1.0))], floor, ELASTIC, dt=sim.dt)
+    with pytest.raises(PreflightError, match=r"scale_bodies\(factor = 0\.2\).*5\.44 steps per contact"):
+        sim.scale_bodies(0.2)
+    assert sim.discs.radius[0] == R and sim.preflight_report.steps_per_contact == pytest.approx(27.2, abs=0.01)
+    with pytest.warns(AccuracyWarning, match=r"8\.16 steps per contact") as warned:
+        sim.scale_bodies(0.3)
+    assert warned[0].filename == __file__  # the warning points at the call, not into the engine
+    assert sim.discs.radius[0] == pytest.approx(0.3 * R)
+    assert sim.preflight_report.steps_per_contact == pytest.approx(8.16, abs=0.01)
+    study = Simulation([Disc(R, ROCK, position=(0.0, 1.0))], floor, ELASTIC, min_steps_per_contact=0.0)
+    with pytest.warns(AccuracyWarning, match=r"5\.44 steps per contact"):
+        study.scale_bodies(0.2)
 
 
 def test_set_friction_restarts_velocity_verlet():
