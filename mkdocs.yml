@@ -40,6 +40,7 @@ nav:
   - "Your own slope, your own scenario kind": scenarios.md
   - Parameter sweeps: sweeps.md
   - Performance: performance.md
+  - Reliability: reliability.md
   - Results:
       - Table 2: results/table2.md
       - Table 2 as an ensemble (five packings): results/table2_ensemble.md
