@@ -15,6 +15,7 @@ import pytest
 from pydem_edu import Clump, Cluster, Disc, validation
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.errors import InputError, PreflightError, UnknownNameError
+from pydem_edu.packing.redf import redf_pack
 from pydem_edu.scenarios import avalanche
 from pydem_edu.scenarios.avalanche import AvalancheScenario
 from pydem_edu.scenarios.chute import ChuteScenario
@@ -163,6 +164,20 @@ def test_a_run_larger_than_the_machine_is_refused_before_allocating(eight_gib, m
     message = str(error.value)
     for words in (parameter, count, "memory", "this machine has 8 GiB (a test's figure)"):
         assert words in message, (words, message)
+
+
+def test_redf_pack_called_directly_refuses_a_count_larger_than_the_machine(eight_gib):
+    """The scenarios check their count, but redf_pack(count=10**9) called directly drew 10^9 sizes
+    (8 GB) and gridded as many sites before anything said no; without a count, the count the porosity
+    gives (a 100 m square of 1 cm discs: 2.5e7 of them) is checked the same way."""
+    square = np.array([(0.0, 0.0), (100.0, 0.0), (100.0, 100.0), (0.0, 100.0)])
+    with pytest.raises(InputError) as error:
+        redf_pack(square, ParticleShape.disc(0.3), ROCK, count=10**9)
+    for words in ("count = 1000000000", "1e+09 particles (1 disc each)", "this machine has 8 GiB (a test's figure)"):
+        assert words in str(error.value), (words, str(error.value))
+    with pytest.raises(InputError, match=r"porosity = 0\.18 in a polygon of 1e\+04 m\^2 \(no count given\): about "
+                                         r"2\.534e\+07 particles"):
+        redf_pack(square, ParticleShape.disc(0.01), ROCK)
 
 
 def test_the_memory_check_passes_a_run_that_fits_and_any_run_where_memory_is_unknown(eight_gib, monkeypatch):

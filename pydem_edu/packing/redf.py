@@ -58,7 +58,7 @@ from pydem_edu.damping import CundallLocalDamping
 from pydem_edu.errors import InputError, InputFileError, PreflightError
 from pydem_edu.materials import Material
 from pydem_edu.simulation import Simulation
-from pydem_edu.validation import require_in_range, require_positive
+from pydem_edu.validation import require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment
 
 
@@ -241,7 +241,9 @@ def redf_pack(
     material : the particles' material (density, k_n, k_s, starting friction angle phi_m).
     porosity : target porosity n in (0, 1), sum-of-disc-areas convention, default 0.18.
     dispersity : d in [0, 1): size factors uniform in [1 - d, 1 + d], default 0.3 (the paper's 30 %).
-    count : number of particles; default from the porosity (module docstring).
+    count : number of particles; default from the porosity (module docstring).  A count whose run
+        would need more memory than the machine has available is refused before anything is
+        allocated (:func:`~pydem_edu.validation.require_memory`).
     seed : random seed of the sizes, places and orientations.
     wall_material : the box walls' material, default ``material``.
     max_pressure : boundary pressure limit [Pa]; default 1e-4 x K_n (K_n = k_n/2, two particles in
@@ -264,8 +266,14 @@ def redf_pack(
     growth = require_in_range("growth", growth, 0.0, 0.5, low_inclusive=False)
     relax_damping = require_in_range("relax_damping", relax_damping, 0.0, 1.0, high_inclusive=False)
     relax_steps = int(require_positive("relax_steps", relax_steps))
+    # the count, and the memory it takes, before anything is drawn or allocated (require_memory)
     if count is None:
-        count = expected_count(shape, polygon, porosity, dispersity)
+        expected = fill_count(polygon_area(polygon), shape.area, porosity, dispersity)
+        require_memory(f"porosity = {porosity:g} in a polygon of {polygon_area(polygon):.4g} m^2 (no count given)",
+                       expected, len(shape.discs))
+        count = round(expected)
+    else:
+        require_memory(f"count = {count}", require_positive("count", count), len(shape.discs))
     count = int(require_positive("count", count))
     wall_material = wall_material or material
     if max_pressure is None:
