@@ -127,18 +127,34 @@ def test_a_sweep_with_a_coarse_time_step_is_refused_before_any_run(tmp_path):
 
 @pytest.mark.parametrize("cls", [AvalancheScenario, ProfileScenario], ids=lambda cls: cls.__name__)
 def test_a_release_region_of_a_few_grains_is_refused(cls):
-    """porosity = 0.99 in the quick version filled the box with two particles (a 'one-particle
-    avalanche'): fewer than MIN_RELEASE_PARTICLES are refused, naming the count and the minimum."""
+    """particle_scale = 30 in the quick version fills the box with about two particles (a 'one-particle
+    avalanche'; porosity = 0.99 did too, now refused as a porosity): fewer than MIN_RELEASE_PARTICLES
+    are refused, naming the count and the minimum."""
     quick = cls.from_preset(cls.presets()[0], quick=True)
     with pytest.raises(InputError) as error:
-        quick.replace(porosity=0.99)
+        quick.replace(particle_scale=30.0)  # 100 times fewer grains than the quick version's 182
     message = str(error.value)
-    assert "porosity = 0.99" in message and "particle_scale = 3" in message
+    assert "porosity = 0.24" in message and "particle_scale = 30" in message
     minimum = avalanche.MIN_RELEASE_PARTICLES
     assert f"at least {minimum}" in message
-    with pytest.raises(InputError, match=f"at least {minimum}"):
-        quick.replace(particle_scale=30.0)  # 100 times fewer grains than the quick version's 182
     assert quick.replace(porosity=0.3).porosity == 0.3  # the tests' small avalanches stay allowed
+
+
+@pytest.mark.parametrize("cls", SCENARIO_CLASSES, ids=lambda cls: cls.__name__)
+@pytest.mark.parametrize("porosity", [0.35, 0.99])
+def test_a_porosity_too_loose_to_pack_is_refused_naming_the_range(cls, porosity):
+    """porosity = 0.99 at the paper's scale gave 22 particles and was accepted: a cloud, not a packing.
+    Looser than MAX_POROSITY = 0.3, REDF's particles reach full size before they touch (at 0.35 most
+    touch nothing) and gravity, not REDF, makes the packing (pydem_edu.packing.redf, the measurements)."""
+    with pytest.raises(InputError, match=rf"porosity = {porosity} is outside the allowed range \(0, 0\.3\]: looser"):
+        _default(cls).replace(porosity=porosity)
+    assert _default(cls).replace(porosity=0.3).porosity == 0.3  # the edge is allowed (the tests' small avalanches)
+
+
+def test_redf_pack_refuses_a_porosity_too_loose_to_pack_before_placing_anything():
+    square = np.array([(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)])
+    with pytest.raises(InputError, match=r"porosity = 0\.5 is outside the allowed range \(0, 0\.3\]"):
+        redf_pack(square, ParticleShape.disc(0.3), ROCK, porosity=0.5)
 
 
 @pytest.fixture

@@ -61,6 +61,46 @@ from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_in_range, require_memory, require_positive
 from pydem_edu.walls import Segment
 
+#: The loosest porosity (1 - sum of disc areas / polygon area) REDF is asked for.  REDF packs by
+#: growing the particles until they press on each other; looser than this they reach full size
+#: first, and the result is a cloud of particles, not a packing.  Measured in the quick release box
+#: of the section 3 avalanche (model 3's, particles 3 x the paper's size, 94-307 of them, seed 0;
+#: 2026-12-22), as the share of particles touching nothing when REDF ends (no contact in the first
+#: step of the scenario's simulation), and the mean distance gravity then moves them while they
+#: settle in the box (``scenarios.avalanche.prepare``), in mean disc diameters d:
+#:
+#: ======== ========================= ========================= =========================
+#: porosity A discs                   C clumps                  B clumps
+#: ======== ========================= ========================= =========================
+#: 0.18     3 % touch nothing, 0.01 d (REDF cannot fit them)    66 %, 1.01 d
+#: 0.24     36 %, 0.14 d              18 %, 0.29 d              89 %, 1.13 d
+#: 0.30     75 %, 0.98 d              42 %, 0.36 d              87 %, 1.58 d
+#: 0.35     83 %, 1.32 d              59 %, 1.44 d              80 %, 1.53 d
+#: 0.40     89 %, 1.46 d              84 %, 1.70 d              89 %, 2.16 d
+#: ======== ========================= ========================= =========================
+#:
+#: Above 0.3 most particles of every type touch nothing and the mass falls by more than a diameter
+#: when gravity comes on, and is still moving when the 6 s of settling end: gravity, not REDF, makes
+#: the packing (the paper: "because of the low considered porosity value, applying gravity does not
+#: change the microstructure").  0.3 is the edge (the C clumps still settle as packed, the A discs
+#: barely) and the loosest the project uses (its tests' small avalanches; 0.18 at the paper's scale,
+#: 0.24 in the quick version, 0.2 and 0.25 in section 4).  A B clump counts its discs' overlap twice
+#: in this convention (docs/paper-notes.md, porosity): its union porosity is 0.1 higher, which is
+#: why it is loose already at 0.18.
+MAX_POROSITY = 0.3
+
+
+def require_packing_porosity(porosity: float) -> float:
+    """``float(porosity)`` if it lies in (0, MAX_POROSITY], else InputError naming it, the range and why."""
+    value = require_in_range("porosity", porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+    if value > MAX_POROSITY:
+        raise InputError(
+            f"porosity = {porosity!r} is outside the allowed range (0, {MAX_POROSITY:g}]: looser than "
+            f"{MAX_POROSITY:g} REDF does not pack the particles, they reach full size before they press on each other "
+            "(at 0.35, 59-83 % of them touch nothing) and fall by more than a diameter when gravity comes on "
+            "(pydem_edu.packing.redf.MAX_POROSITY).  Ask for at most 0.3 (the paper packs at 0.18)")
+    return value
+
 
 def polygon_area(polygon: np.ndarray) -> float:
     """Area [m^2] of a simple polygon (vertices (k, 2), either orientation), shoelace formula."""
@@ -239,7 +279,8 @@ def redf_pack(
     Parameters
     ----------
     material : the particles' material (density, k_n, k_s, starting friction angle phi_m).
-    porosity : target porosity n in (0, 1), sum-of-disc-areas convention, default 0.18.
+    porosity : target porosity n in (0, MAX_POROSITY = 0.3], sum-of-disc-areas convention, default 0.18
+        (looser is a cloud, not a packing: MAX_POROSITY).
     dispersity : d in [0, 1): size factors uniform in [1 - d, 1 + d], default 0.3 (the paper's 30 %).
     count : number of particles; default from the porosity (module docstring).  A count whose run
         would need more memory than the machine has available is refused before anything is
@@ -261,7 +302,7 @@ def redf_pack(
     polygon = np.asarray(polygon, dtype=float)
     if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3:
         raise InputError(f"polygon must be (k >= 3, 2) vertices, got shape {polygon.shape}")
-    porosity = require_in_range("porosity", porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+    porosity = require_packing_porosity(porosity)
     dispersity = require_in_range("dispersity", dispersity, 0.0, 1.0, high_inclusive=False)
     growth = require_in_range("growth", growth, 0.0, 0.5, low_inclusive=False)
     relax_damping = require_in_range("relax_damping", relax_damping, 0.0, 1.0, high_inclusive=False)

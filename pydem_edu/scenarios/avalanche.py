@@ -44,7 +44,7 @@ from pydem_edu.errors import InputError, PreflightError
 from pydem_edu.materials import Material
 from pydem_edu.measure.flow import SlopeWindow
 from pydem_edu.packing.cache import cached_packing
-from pydem_edu.packing.redf import Packing, fill_count, polygon_area, redf_pack
+from pydem_edu.packing.redf import Packing, fill_count, polygon_area, redf_pack, require_packing_porosity
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.scenarios.preparation import particles_time_step_report, settle
@@ -99,7 +99,8 @@ class AvalancheParameters:
     reading) or "applied" (the corrected force itself); the two differ only where CR < 1
     (:class:`~contact_laws.model.ContactModel`, docs/section3.md).
     Materials (Table 1; docs/paper-notes.md, stiffness): ``density``, ``kn``, ``ks`` (particles), ``kn_bed``,
-    ``ks_bed`` (substratum).  Packing: ``porosity``, ``dispersity``, ``particle_scale`` (every
+    ``ks_bed`` (substratum).  Packing: ``porosity`` (at most 0.3: looser is a cloud, not a packing,
+    :data:`~pydem_edu.packing.redf.MAX_POROSITY`), ``dispersity``, ``particle_scale`` (every
     particle size times this; the quick version uses 3: nine times fewer, coarser particles in
     the same geometry), ``seed``.  Procedure:
     ``settle_damping``, ``settle_speed``, ``max_settle_time``; ``damping_chi`` Cundall damping
@@ -194,7 +195,7 @@ class AvalancheParameters:
                      "frame_interval"):
             require_positive(name, getattr(self, name))
         require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)
-        require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        require_packing_porosity(self.porosity)  # REDF's: (0, 0.3], looser is not a packing
         require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("damping_chi", self.damping_chi, 0.0, 1.0, high_inclusive=False)

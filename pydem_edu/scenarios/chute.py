@@ -42,7 +42,7 @@ from pydem_edu.damping import NoDamping
 from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
 from pydem_edu.packing.cache import cached_packing
-from pydem_edu.packing.redf import Packing, redf_pack
+from pydem_edu.packing.redf import Packing, redf_pack, require_packing_porosity
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.scenarios.preparation import particles_time_step_report
 from pydem_edu.simulation import Simulation
@@ -177,7 +177,7 @@ class ChuteScenario:
             require_positive(name, getattr(self, name))
         if not isinstance(self.particle_count, int) or isinstance(self.particle_count, bool) or self.particle_count < 10:
             raise InputError(f"particle_count = {self.particle_count!r} must be an integer >= 10")
-        require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        require_packing_porosity(self.porosity)  # REDF's: (0, 0.3], looser is not a packing
         require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("max_overlap_fraction", self.max_overlap_fraction, 0.0, 2.0, low_inclusive=False)

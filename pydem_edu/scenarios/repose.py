@@ -55,7 +55,7 @@ from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import NoDamping
 from pydem_edu.errors import InputError, UnknownNameError
 from pydem_edu.materials import Material
-from pydem_edu.packing.redf import redf_pack
+from pydem_edu.packing.redf import redf_pack, require_packing_porosity
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
 from pydem_edu.scenarios.preparation import particles_time_step_report
@@ -137,7 +137,7 @@ class ReposeScenario:
         for name in ("outlet_diameters", "outlet_height_factor", "kn", "ks", "base_extent", "base_disc_factor",
                      "settle_speed", "max_settle_time", "rest_speed", "max_duration"):
             require_positive(name, getattr(self, name))
-        require_in_range("porosity", self.porosity, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        require_packing_porosity(self.porosity)  # REDF's: (0, 0.3], looser is not a packing
         require_in_range("dispersity", self.dispersity, 0.0, 1.0, high_inclusive=False)
         require_in_range("settle_damping", self.settle_damping, 0.0, 1.0, high_inclusive=False)
         require_in_range("pour_damping", self.pour_damping, 0.0, 1.0, high_inclusive=False)
