@@ -20,7 +20,8 @@ value at the automatic 27 steps, 2.4 % at 10, 18 % at 6, and off by up to 82 % a
 the positions of the touch inside a step: ``python -m pydem_edu.benchmarks.impact_accuracy``,
 docs/concepts.md, time step).  :func:`check_accuracy` refuses fewer than ``MIN_STEPS_PER_CONTACT``
 and warns below ``ACCURATE_STEPS_PER_CONTACT``.  For a disc, T / dt = pi sqrt(3) / (2 dt_safety):
-dt_safety above 0.45 is refused, above 0.27 warned.
+dt_safety above 0.45 is refused, above 0.27 warned.  T / dt_crit does not depend on the size of the
+grains, so a scenario refuses such a dt_safety before it packs anything (:func:`require_dt_safety`).
 
 The pre-flight check also reports the
 self-weight overlap m g / (f_rest K_n) of the heaviest body on the softest contact, relative to

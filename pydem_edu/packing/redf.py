@@ -85,8 +85,8 @@ from pydem_edu.walls import Segment
 #: change the microstructure").  0.3 is the edge (the C clumps still settle as packed, the A discs
 #: barely) and the loosest the project uses (its tests' small avalanches; 0.18 at the paper's scale,
 #: 0.24 in the quick version, 0.2 and 0.25 in section 4).  A B clump counts its discs' overlap twice
-#: in this convention (docs/paper-notes.md, porosity): its union porosity is 0.1 higher, which is
-#: why it is loose already at 0.18.
+#: in this convention (docs/paper-notes.md, porosity and particle counts): its union porosity is 0.1
+#: higher, which is why it is loose already at 0.18.
 MAX_POROSITY = 0.3
 
 
