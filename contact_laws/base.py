@@ -140,19 +140,26 @@ class NormalLaw(ContactLaw):
         """
         return 1.0
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]] | None:
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, ...]], tuple[float, ...]] | None:
         """The law for one contact, in plain Python on floats, for the compiled engine; or None.
 
-        Returns ``(function, (p0, p1))``: the engine compiles ``function`` with Numba and calls
-        ``function(p0, p1, U_n, dU_n, dU_n/dt, K_n, m_eff, dt, h0, h1)`` for every contact, where
-        ``h0``, ``h1`` are the law's history values of the previous step, in the order of
-        ``history_fields`` (0 where it keeps fewer than two); it returns ``(applied F_n [N],
-        new h0, new h1, stored energy [J])``.  It must compute exactly what :meth:`normal_force`
-        and :meth:`stored_energy` compute; :func:`contact_laws.testing.check_contact_law` compares
-        the two on random batches.  The engine uses a twin only if the class that defines it also
-        defines (or inherits below it) the array methods, so a subclass that overrides
-        :meth:`normal_force` alone runs through NumPy.  A law without a twin (the default, and any
-        law with more than two history fields) runs through NumPy.
+        Returns ``(function, parameters)``, ``parameters`` a tuple of any number of floats (the
+        law's constants: CR, a damping ratio, ...; booleans as 0.0 or 1.0).  The engine compiles
+        ``function`` with Numba into its contact loop (:mod:`pydem_edu.compiled.kernel_cache`) and
+        calls, for every contact,
+
+        ``function(*parameters, U_n, dU_n, dU_n/dt, K_n, m_eff, dt, *history)``
+
+        where ``history`` are the law's values of the previous step, one per entry of
+        ``history_fields`` and in that order.  It returns ``(applied F_n [N], *new history,
+        stored energy [J])``: exactly what :meth:`normal_force` and :meth:`stored_energy` compute,
+        which :func:`contact_laws.testing.check_contact_law` checks on random batches.  The function
+        must be a plain function at the top level of a module (a law's file, a user's file, a
+        notebook) that Numba can compile (floats, ``math``, ``max``/``min``, ``if``).
+
+        The engine uses a twin only if the class that defines it also defines (or inherits below
+        it) the array methods, so a subclass that overrides :meth:`normal_force` alone runs through
+        NumPy.  A law without a twin (the default) runs through NumPy.
         """
         return None
 
@@ -174,13 +181,17 @@ class TangentialLaw(ContactLaw):
         """Largest |F_s| [N] the law allows per contact, or None if it has no bound."""
         return None
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float]] | None:
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, ...]], tuple[float, ...]] | None:
         """The law for one contact, in plain Python on floats, for the compiled engine; or None.
 
-        Returns ``(function, (p0,))``; the engine calls ``function(p0, dU_s, K_s, tan(phi_m), F_n,
-        h)`` with ``h`` the law's single history value of the previous step, and it returns
-        ``(F_s [N], new h, stored energy [J])``, exactly what :meth:`shear_force` and
-        :meth:`stored_energy` compute.  None (the default): the law runs through NumPy.
+        Returns ``(function, parameters)``; the engine calls
+
+        ``function(*parameters, dU_s, K_s, tan(phi_m), F_n, *history)``
+
+        with ``history`` the law's values of the previous step (one per ``history_fields``), and it
+        returns ``(F_s [N], *new history, stored energy [J])``, exactly what :meth:`shear_force` and
+        :meth:`stored_energy` compute (see :meth:`NormalLaw.scalar_twin`).  None (the default): the
+        law runs through NumPy.
         """
         return None
 

@@ -26,11 +26,14 @@ class Frictionless(TangentialLaw):
     def shear_limit(self, batch: ContactBatch, normal_force: np.ndarray) -> np.ndarray:
         return np.zeros_like(normal_force)
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float]]:
-        return frictionless_contact, (0.0,)
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float]], tuple[()]]:
+        return frictionless_contact, ()
 
 
-def frictionless_contact(unused: float, shear_increment: float, ks: float, tan_friction: float,
-                         normal_force: float, unused_history: float) -> tuple[float, float, float]:
-    """One contact of :meth:`Frictionless.shear_force`, for the compiled engine: F_s = 0."""
-    return 0.0, 0.0, 0.0
+def frictionless_contact(shear_increment: float, ks: float, tan_friction: float,
+                         normal_force: float) -> tuple[float, float]:
+    """One contact of :meth:`Frictionless.shear_force`, for the compiled engine: F_s = 0.
+
+    No parameters, no history.  Returns (F_s [N], stored energy [J]).
+    """
+    return 0.0, 0.0

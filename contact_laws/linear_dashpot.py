@@ -88,16 +88,15 @@ class LinearDashpot(NormalLaw):
     def expected_energy_ratio(self) -> float:
         return self.e**2
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]]:
-        return linear_dashpot_contact, (self.damping_ratio, 0.0)
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float]], tuple[float]]:
+        return linear_dashpot_contact, (self.damping_ratio,)
 
 
-def linear_dashpot_contact(damping_ratio: float, unused: float, overlap: float, overlap_increment: float,
-                           normal_rate: float, kn: float, effective_mass: float, dt: float,
-                           unused_history: float, unused_history_2: float) -> tuple[float, float, float, float]:
+def linear_dashpot_contact(damping_ratio: float, overlap: float, overlap_increment: float, normal_rate: float,
+                           kn: float, effective_mass: float, dt: float) -> tuple[float, float]:
     """One contact of :meth:`LinearDashpot.normal_force`, for the compiled engine (same equation).
 
-    Returns (F_n [N], 0, 0 (no history), stored energy [J]).
+    No history.  Returns (F_n [N], stored energy [J]).
     """
     c_n = 2.0 * damping_ratio * math.sqrt(effective_mass * kn)
-    return kn * overlap + c_n * normal_rate, 0.0, 0.0, 0.5 * kn * overlap * overlap
+    return kn * overlap + c_n * normal_rate, 0.5 * kn * overlap * overlap

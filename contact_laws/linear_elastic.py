@@ -29,16 +29,15 @@ class LinearElastic(NormalLaw):
     def expected_energy_ratio(self) -> float:
         return 1.0
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]]:
-        return linear_elastic_contact, (0.0, 0.0)
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float]], tuple[()]]:
+        return linear_elastic_contact, ()
 
 
-def linear_elastic_contact(unused_a: float, unused_b: float, overlap: float, overlap_increment: float,
-                           normal_rate: float, kn: float, effective_mass: float, dt: float,
-                           unused_history: float, unused_history_2: float) -> tuple[float, float, float, float]:
+def linear_elastic_contact(overlap: float, overlap_increment: float, normal_rate: float, kn: float,
+                           effective_mass: float, dt: float) -> tuple[float, float]:
     """One contact of :meth:`LinearElastic.normal_force`, for the compiled engine (same equation).
 
-    Returns (F_n [N], 0, 0 (no history), stored energy [J]).
+    No parameters, no history.  Returns (F_n [N], stored energy [J]).
     """
     force = kn * max(overlap, 0.0)
-    return force, 0.0, 0.0, 0.5 * force * force / kn
+    return force, 0.5 * force * force / kn

@@ -137,17 +137,18 @@ def _check_twin(law, rng: np.random.Generator, failures: list[str], measured: di
         if isinstance(law, NormalLaw):
             force, new = law.normal_force(_subset(batch, k), {f: history[f][k:k + 1].copy() for f in fields})
             stored = law.stored_energy(_subset(batch, k), force, new)
-            h = [*old, 0.0, 0.0][:2]
             result = function(*params, batch.overlap[k], batch.overlap_increment[k], batch.normal_rate[k],
-                              batch.kn[k], batch.effective_mass[k], batch.dt, h[0], h[1])
-            twin_force, twin_history, twin_stored = result[0], result[1:1 + len(fields)], result[-1]
+                              batch.kn[k], batch.effective_mass[k], batch.dt, *old)
         else:
             normal_force = np.full(1, 1e3)
             force, new = law.shear_force(_subset(batch, k), normal_force, {f: history[f][k:k + 1].copy() for f in fields})
             stored = law.stored_energy(_subset(batch, k), force, new)
-            result = function(*params, batch.shear_increment[k], batch.ks[k], batch.tan_friction[k], 1e3,
-                              old[0] if fields else 0.0)
-            twin_force, twin_history, twin_stored = result[0], result[1:1 + len(fields)], result[2]
+            result = function(*params, batch.shear_increment[k], batch.ks[k], batch.tan_friction[k], 1e3, *old)
+        if len(result) != len(fields) + 2:
+            failures.append(f"compiled twin {function.__name__} returns {len(result)} values; it must return the force, "
+                            f"the {len(fields)} new history value(s) ({', '.join(fields) or 'none'}) and the stored energy")
+            return
+        twin_force, twin_history, twin_stored = result[0], result[1:1 + len(fields)], result[-1]
         pairs = [(twin_force, float(force[0])), (twin_stored, float(stored[0]))]
         pairs += [(t, float(new[f][0])) for t, f in zip(twin_history, fields, strict=True)]
         for got, want in pairs:

@@ -58,17 +58,16 @@ class WaltonBraun(NormalLaw):
     def expected_energy_ratio(self) -> float:
         return self.CR
 
-    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float, float]], tuple[float, float]]:
-        return walton_braun_contact, (self.CR, 0.0)
+    def scalar_twin(self) -> tuple[Callable[..., tuple[float, float, float]], tuple[float]]:
+        return walton_braun_contact, (self.CR,)
 
 
-def walton_braun_contact(CR: float, unused: float, overlap: float, overlap_increment: float,
-                         normal_rate: float, kn: float, effective_mass: float, dt: float,
-                         max_overlap_before: float, unused_history: float) -> tuple[float, float, float, float]:
+def walton_braun_contact(CR: float, overlap: float, overlap_increment: float, normal_rate: float, kn: float,
+                         effective_mass: float, dt: float, max_overlap_before: float) -> tuple[float, float, float]:
     """One contact of :meth:`WaltonBraun.normal_force`, for the compiled engine (same equations).
 
-    Returns (F_n [N], the history ``max_overlap`` U_max [m], 0 (no second history), stored energy [J]).
+    Returns (F_n [N], the history ``max_overlap`` U_max [m], stored energy [J]).
     """
     max_overlap = max(max_overlap_before, overlap)
     force = max(min(kn * overlap, kn / CR * (overlap - (1.0 - CR) * max_overlap)), 0.0)
-    return force, max_overlap, 0.0, 0.5 * force * force * CR / kn
+    return force, max_overlap, 0.5 * force * force * CR / kn

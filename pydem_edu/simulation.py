@@ -10,7 +10,7 @@ One time step, as data flowing one way, stage by stage (:mod:`pydem_edu.stages`,
 
 Every stage is a vectorized NumPy expression over arrays of discs or contacts (the reference
 text); with the compiled kernel the same arithmetic runs in compiled loops, many steps per call
-(:mod:`pydem_edu.compiled_steps`).  This module composes the stages and runs the loop.
+(:mod:`pydem_edu.compiled.step_template`).  This module composes the stages and runs the loop.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
 from pydem_edu import kernels, preparation, timestep
 from pydem_edu.bodies.base import Body
+from pydem_edu.compiled import kernel_cache
 from pydem_edu.contacts.neighbours import NeighbourList, pair_keys
 from pydem_edu.damping import Damping, NoDamping
 from pydem_edu.energy import DissipationWatch, EnergyLedger
@@ -89,8 +90,8 @@ class Simulation:
     recorders : observers called every k steps (:class:`~pydem_edu.recorders.Recorder`).
     kernel : how the contact forces are computed: ``"numpy"`` (the reference text, whole-array
         NumPy passes), ``"compiled"`` (one Numba-compiled loop over the contacts with the laws'
-        one-contact twins, :mod:`pydem_edu.contacts.compiled`; same results to rounding, several
-        times faster), or ``"auto"`` (default: compiled when every law of both models has a
+        one-contact twins inlined, a kernel per combination of laws, :mod:`pydem_edu.compiled`;
+        same results to rounding, several times faster), or ``"auto"`` (default: compiled when every law of both models has a
         twin of its own class, :func:`contact_laws.base.own_scalar_twin`, else NumPy).  The chosen
         one is ``sim.kernel``.
     threads : threads for the compiled contact loop of the particle pairs, default 1.  The
@@ -153,7 +154,7 @@ class Simulation:
                              f"{', '.join(map(repr, ENERGY_CREATED_ACTIONS))}")
         self.on_energy_created = on_energy_created
         self.recorders = list(recorders)
-        self.kernel, self._law_codes = kernels.choose_kernel(
+        self.kernel = kernels.choose_kernel(
             kernel, self.walls, {"particle_model": self.particle_model, "wall_model": self.wall_model})
         self.threads = kernels.check_threads(threads, self.kernel)
 
@@ -196,6 +197,12 @@ class Simulation:
         x, y = self._positions.coordinates(self.bodies, self.discs)
         timestep.check_initial_overlaps((self._pairs, self._wall_contacts), x, y, self._wall_arrays,
                                         initial_overlap_tolerance)
+
+    def compiled_kernel(self) -> kernel_cache.CompiledKernel:
+        """The compiled kernel of this simulation's laws (:mod:`pydem_edu.compiled.kernel_cache`):
+        its module and the laws' parameters.  Looked up, not stored, so the Simulation holds only
+        data (a checkpoint is data, :mod:`pydem_edu.io.object_graph`); the lookup is a dictionary's."""
+        return kernel_cache.kernel_for(self.particle_model, self.wall_model, parallel=self.threads > 1)
 
     def _clock(self) -> tuple[int, float]:
         """(step, time [s]): what an error raised by a stage names (a method, so a Simulation pickles)."""
@@ -464,11 +471,11 @@ class Simulation:
             x, y = np.ascontiguousarray(x), np.ascontiguousarray(y)  # one compiled signature (C arrays)
             force = np.zeros((n, 2))
             moment = np.zeros(n)
-            self._pairs.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment,
-                                            self._law_codes["particle_model"], self.energy, force, moment,
-                                            parallel=self.threads > 1)
-            self._wall_contacts.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment,
-                                                    self._law_codes["wall_model"], self.energy, force, moment)
+            kernel = self.compiled_kernel()
+            self._pairs.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment, kernel.module,
+                                            kernel.pair, self.energy, force, moment, parallel=self.threads > 1)
+            self._wall_contacts.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment, kernel.module,
+                                                    kernel.wall, self.energy, force, moment)
             if len(self.bonds):
                 (bodies, f_x, f_y, m), broke = self._bond_stage.forces(x, y, arm_x, arm_y, state, self.discs,
                                                                        increment, self.energy)

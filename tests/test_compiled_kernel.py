@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
 from contact_laws.base import ContactBatch, NormalLaw
 from pydem_edu import Arc, CundallLocalDamping, Segment, Simulation, VelocityVerlet, slope_arc_flat
-from pydem_edu.contacts import compiled
+from pydem_edu.compiled import geometry as compiled
 from pydem_edu.scenarios.column_collapse import column_collapse
 from pydem_edu.walls import WallArrays
 
@@ -129,13 +129,13 @@ def test_normal_twins_compute_what_the_array_laws_compute(overlap, increment, ra
         force, new = law.normal_force(batch, arrays)
         stored = law.stored_energy(batch, force, new)
         twin, params = law.scalar_twin()
-        f, h, h2, e = twin(*params, overlap, increment, rate, kn, mass, 1e-5, history_value if field else 0.0, second)
+        old = [arrays[name][0] for name in law.history_fields]
+        f, *h, e = twin(*params, overlap, increment, rate, kn, mass, 1e-5, *old)
+        assert len(h) == len(law.history_fields), law
         assert f == pytest.approx(float(force[0]), rel=1e-12, abs=1e-9), law
         assert e == pytest.approx(float(stored[0]), rel=1e-12, abs=1e-12), law
-        if field:
-            assert h == pytest.approx(float(new[field][0]), rel=1e-12, abs=1e-15), law
-        if len(law.history_fields) > 1:
-            assert h2 == pytest.approx(float(new[law.history_fields[1]][0]), rel=1e-12, abs=1e-15), law
+        for value, name in zip(h, law.history_fields, strict=True):
+            assert value == pytest.approx(float(new[name][0]), rel=1e-12, abs=1e-15), law
 
 
 @given(increment=st.floats(-1e-3, 1e-3), ks=st.floats(1e5, 1e9), tan=st.floats(0.0, 2.0),
@@ -148,11 +148,12 @@ def test_tangential_twins_compute_what_the_array_laws_compute(increment, ks, tan
         force, new = law.shear_force(batch, np.array([normal_force]), arrays)
         stored = law.stored_energy(batch, force, new)
         twin, params = law.scalar_twin()
-        f, h, e = twin(*params, increment, ks, tan, normal_force, before if law.history_fields else 0.0)
+        f, *h, e = twin(*params, increment, ks, tan, normal_force, *([before] if law.history_fields else []))
+        assert len(h) == len(law.history_fields), law
         assert f == pytest.approx(float(force[0]), rel=1e-12, abs=1e-9), law
         assert e == pytest.approx(float(stored[0]), rel=1e-12, abs=1e-12), law
         if law.history_fields:
-            assert h == pytest.approx(float(new["shear_force"][0]), rel=1e-12, abs=1e-9), law
+            assert h[0] == pytest.approx(float(new["shear_force"][0]), rel=1e-12, abs=1e-9), law
 
 
 WALLS = [Segment((0.0, 0.0), (4.0, 1.0), BED), Segment((0.0, 0.0), (4.0, 1.0), BED, side="left", end_caps=(False, True)),
@@ -214,7 +215,7 @@ def test_check_contact_law_compares_a_twin_with_the_array_methods():
 
     class WrongTwin(_Stiffer):
         def scalar_twin(self):
-            return linear_elastic_contact, (0.0, 0.0)
+            return linear_elastic_contact, ()
 
     with pytest.raises(AssertionError, match="compiled twin linear_elastic_contact disagrees with the array methods"):
         check_contact_law(WrongTwin())
@@ -231,7 +232,7 @@ _TWO_THREADS_SCRIPT = """
 import sys
 import numba
 import numpy as np
-from pydem_edu.contacts import compiled
+from pydem_edu.compiled import kernel_cache
 from pydem_edu.scenarios.column_collapse import column_collapse
 
 assert numba.config.NUMBA_NUM_THREADS == 2, numba.config.NUMBA_NUM_THREADS
@@ -243,10 +244,11 @@ for loop in ("python", "compiled"):  # the Python steps first: they call the par
         sim = column_collapse(12, 12, track_energy=True, kernel="compiled", threads=threads)
         if loop == "python":
             sim._compiled_loop_applies = lambda: False
-        used_before = len(compiled.contact_forces_parallel.signatures)
+        parallel = kernel_cache.kernel_for(sim.particle_model, sim.wall_model, parallel=True).module
+        used_before = len(parallel.contact_forces_parallel.signatures)
         sim.run(steps=1200)
         if loop == "python":  # the parallel function ran only on two threads
-            assert (len(compiled.contact_forces_parallel.signatures) > used_before) == (threads == 2)
+            assert (len(parallel.contact_forces_parallel.signatures) > used_before) == (threads == 2)
         key = f"{loop}{threads}"
         for name in ("position", "velocity", "angle", "angular_velocity"):
             arrays[f"{key}_{name}"] = getattr(sim.bodies, name)

@@ -1,4 +1,4 @@
-"""The compiled time loop (pydem_edu/compiled_steps.py) takes the same steps as the Python step.
+"""The compiled time loop (``leapfrog_steps`` of pydem_edu/compiled/step_template.py) takes the same steps as the Python step.
 
 Each scene is run twice with the compiled contact kernel: once through the compiled loop (the
 default for Leapfrog, no or Cundall damping, no bonds) and once one Python step at a time.  Both

@@ -200,11 +200,11 @@ def test_a_run_resumed_after_ctrl_c_inside_the_integration_is_the_uninterrupted_
     ledger are updated after it returns.  The signal is sent after the first such call following
     the sample at t = 0.4 s: the checkpoint must be of a whole simulation, part way to t = 0.5 s.
     """
-    import pydem_edu.compiled_steps as compiled_steps
     import pydem_edu.runs.avalanche as runner
+    import pydem_edu.stages.compiled_loop as compiled_loop
 
     scenario = _tiny_scenario(tmp_path)
-    take_sample, compiled_call = runner.AvalancheRow.__call__, compiled_steps.leapfrog_steps
+    take_sample, compiled_call = runner.AvalancheRow.__call__, compiled_loop.leapfrog_steps
     counts = {"samples": 0, "compiled calls after t = 0.4 s": 0}
 
     def counted_sample(row, run):
@@ -221,7 +221,7 @@ def test_a_run_resumed_after_ctrl_c_inside_the_integration_is_the_uninterrupted_
         return result
 
     monkeypatch.setattr(runner.AvalancheRow, "__call__", counted_sample)
-    monkeypatch.setattr(compiled_steps, "leapfrog_steps", compiled_call_with_ctrl_c)
+    monkeypatch.setattr(compiled_loop, "leapfrog_steps", compiled_call_with_ctrl_c)
     checkpoint_time = _interrupt_and_resume(scenario, tmp_path, monkeypatch)
     _assert_same_run(tmp_path, tiny_run)
     assert 0.4 + 1e-3 < checkpoint_time < 0.5 - 1e-3  # it stopped within the interval, not at a sample

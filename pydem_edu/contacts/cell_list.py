@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from pydem_edu.contacts.compiled import _at_joint, _local_distance
+from pydem_edu.compiled.geometry import _at_joint, _local_distance
 
 
 @njit(cache=True)
@@ -228,7 +228,7 @@ def wall_candidates(x, y, radius, fixed, skin, kind, p0, p1, angle0, span, caps,
 
     Every (disc, wall) pair is tested, disc by disc and wall by wall (the NumPy broad phase's
     order), with the compiled twin of the wall distance
-    (:func:`~pydem_edu.contacts.compiled.wall_distance`, every end capped): a disc deep under a
+    (:func:`~pydem_edu.compiled.geometry.wall_distance`, every end capped): a disc deep under a
     one-sided bed stays a candidate, as in the NumPy path.
     """
     n, n_walls = x.shape[0], kind.shape[0]

@@ -18,8 +18,8 @@ A :class:`~pydem_edu.simulation.Simulation` step runs, in order:
    (:mod:`pydem_edu.energy`).
 
 The NumPy methods of the stages are the reference text; their compiled twins
-(:mod:`pydem_edu.contacts.compiled`, and :mod:`pydem_edu.compiled_steps` for many steps in one
-call, driven by :mod:`~pydem_edu.stages.compiled_loop`) do the same arithmetic.  What changes
+(:mod:`pydem_edu.compiled`: one kernel per combination of laws, the contact loop and many steps in
+one call, driven by :mod:`~pydem_edu.stages.compiled_loop`) do the same arithmetic.  What changes
 the system between steps (REDF's growth, friction, walls removed) is in
 :mod:`pydem_edu.preparation`; which kernel runs is chosen in :mod:`pydem_edu.kernels`.
 """

@@ -2,7 +2,8 @@
 
 In the common configuration (the compiled kernel, :class:`~pydem_edu.integrators.Leapfrog`, no
 or Cundall's local damping, no bonds: :func:`applies`) the stages of a step run inside one
-Numba call, :func:`pydem_edu.compiled_steps.leapfrog_steps`, for up to a chunk of steps.  This
+Numba call, ``leapfrog_steps`` of the kernel compiled for the simulation's laws
+(:mod:`pydem_edu.compiled.step_template`, :mod:`pydem_edu.compiled.kernel_cache`), for up to a chunk of steps.  This
 module hands that call the arrays of the simulation's stages, takes back the histories, the
 contacts in force, the ledger's sums and the clock, and does in Python what the call stops
 for: a Verlet-list rebuild, an overlap past the limit, a value that is no longer finite.  The
@@ -16,7 +17,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pydem_edu import compiled_steps, timestep
+from pydem_edu import timestep
+from pydem_edu.compiled import step_template
+from pydem_edu.compiled.kernel_cache import CompiledKernel
 from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.damping import CundallLocalDamping, NoDamping
 from pydem_edu.integrators import Leapfrog
@@ -39,17 +42,23 @@ def run_chunk(sim: Simulation, max_steps: int) -> int:
             sim._rebuild(sim._disc_positions())
         done, status = _run_steps(sim, max_steps - done_total)
         done_total += done
-        if status == compiled_steps.REBUILD:
+        if status == step_template.REBUILD:
             sim._rebuild(sim._disc_positions())
-        elif status == compiled_steps.NOT_FINITE:
+        elif status == step_template.NOT_FINITE:
             timestep.check_finite(sim.bodies, sim.step_count, sim.time)  # raises, naming the body
-        elif status != compiled_steps.DONE:
+        elif status != step_template.DONE:
             raise AssertionError(f"compiled steps returned status {status}")  # overlaps raise inside
     return done_total
 
 
+def leapfrog_steps(kernel: CompiledKernel, *arguments: object) -> tuple:
+    """The kernel's compiled time loop, called with ``arguments`` (a function of its own, so that a
+    test can interrupt a run where Ctrl-C usually lands: as this call returns)."""
+    return kernel.module.leapfrog_steps(*arguments)
+
+
 def _run_steps(sim: Simulation, max_steps: int) -> tuple[int, int]:
-    """One call of :func:`~pydem_edu.compiled_steps.leapfrog_steps`; returns (steps done, why it stopped)."""
+    """One call of the kernel's ``leapfrog_steps``; returns (steps done, why it stopped)."""
     b, d, w = sim.bodies, sim.discs, sim._wall_arrays
     pairs, walls = sim._pairs, sim._wall_contacts
 
@@ -58,24 +67,25 @@ def _run_steps(sim: Simulation, max_steps: int) -> tuple[int, int]:
     stored = np.array([*pairs.stored, *walls.stored], dtype=float)
     chi = sim.damping.chi if isinstance(sim.damping, CundallLocalDamping) else 0.0
     positions = sim._positions
+    kernel = sim.compiled_kernel()
     if sim.threads > 1:
         import numba
 
         numba.set_num_threads(sim.threads)
     (done, status, pair_history, wall_history, pair_last, wall_last, potential, velocity_before,
-     omega_before) = compiled_steps.leapfrog_steps(
-        max_steps, sim.dt, sim._increment_dt,
+     omega_before) = leapfrog_steps(
+        kernel, max_steps, sim.dt, sim._increment_dt,
         b.position, b.velocity, b.angle, b.angular_velocity, b.mass, b.inverse_mass, b.inverse_inertia,
         sim._gravity.on_mobile, ~b.fixed, sim._gravity.g, d.body, d.offset, positions.direct, positions.has_offsets,
         sim._neighbours.reference, 0.5 * sim.skin, chi, sim.track_energy, sim.max_overlap_fraction,
         pairs.compiled_arrays(), pairs.history.values, pairs.rows_in_force(),
-        pairs.law_parameters(sim._law_codes["particle_model"]),
+        kernel.pair,
         (*walls.compiled_arrays(), walls.row_disc, walls.row_wall, walls.run_start), walls.history.values,
-        walls.rows_in_force(), walls.law_parameters(sim._law_codes["wall_model"]),
+        walls.rows_in_force(), kernel.wall,
         (w.kind, w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end, w.corner),
-        ledger, stored, sim.threads > 1)
-    for status_set, stage, last in ((compiled_steps.OVERLAP_PAIRS, pairs, pair_last),
-                                    (compiled_steps.OVERLAP_WALLS, walls, wall_last)):
+        ledger, stored)
+    for status_set, stage, last in ((step_template.OVERLAP_PAIRS, pairs, pair_last),
+                                    (step_template.OVERLAP_WALLS, walls, wall_last)):
         if status == status_set:
             sim._count_steps(done)  # the steps done before the one that failed, as the Python step counts them
             rows, overlap, n_x, n_y = last[:4]

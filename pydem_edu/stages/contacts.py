@@ -14,7 +14,7 @@ A contact stage holds, one row per candidate of the Verlet list:
   points: ``Simulation.contacts``).
 
 Each step, :meth:`ContactStage.forces` (NumPy, the reference text) or
-:meth:`ContactStage.add_compiled_forces` (one compiled loop, :mod:`pydem_edu.contacts.compiled`)
+:meth:`ContactStage.add_compiled_forces` (one compiled loop, :mod:`pydem_edu.compiled.step_template`)
 runs the narrow phase, builds the batch of eqs 4-9 for the contacts, calls the contact model,
 books the energy and returns (or adds) the forces and moments on the bodies.  The two kinds
 differ only where their geometry differs: a pair has a second body, a wall contact a surface
@@ -24,13 +24,14 @@ whose walls are searched for the deepest overlap.
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import ModuleType
 
 import numpy as np
 
 from contact_laws.base import ContactBatch, series_stiffness
 from contact_laws.model import ContactModel
+from pydem_edu.compiled import geometry as compiled_geometry
 from pydem_edu.contacts import cell_list, narrow_phase
-from pydem_edu.contacts import compiled as _compiled
 from pydem_edu.contacts.history import PairHistory, is_ascending
 from pydem_edu.contacts.narrow_phase import ContactGeometry
 from pydem_edu.contacts.neighbours import pair_keys
@@ -215,23 +216,27 @@ class ContactStage:
 
     def add_compiled_forces(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray | None,
                             arm_y: np.ndarray | None, bodies: BodyArrays, walls: WallArrays, dt: float,
-                            increment_dt: float, law_codes: tuple, ledger: EnergyLedger, force: np.ndarray,
-                            moment: np.ndarray, parallel: bool = False) -> None:
+                            increment_dt: float, kernel_module: ModuleType, law_arguments: tuple,
+                            ledger: EnergyLedger, force: np.ndarray, moment: np.ndarray,
+                            parallel: bool = False) -> None:
         """:meth:`forces` through the compiled loop; adds to ``force`` and ``moment`` in place.
 
-        ``parallel``: the loop's per-contact pass on Numba's threads (the same result bit for bit).
+        ``kernel_module`` and ``law_arguments`` come from the simulation's
+        :class:`~pydem_edu.compiled.kernel_cache.CompiledKernel` (the module compiled for its laws,
+        and this set's (normal parameters, tangential parameters, slip from the elastic force,
+        normal and tangential history fields)).  ``parallel``: the loop's per-contact pass on
+        Numba's threads (the same result bit for bit).
         """
         rows, overlap, n_x, n_y, wall, signed = self._compiled_geometry(x, y, walls, self.track_energy)
-        model = self.model
-        normal_code, (p0, p1), tangential_code, q0 = law_codes
+        normal_parameters, tangential_parameters, slip_from_elastic, normal_fields, tangential_fields = law_arguments
+        contact_forces = kernel_module.contact_forces_parallel if parallel else kernel_module.contact_forces
         (new, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
-         worst) = (_compiled.contact_forces_parallel if parallel else _compiled.contact_forces)(
+         worst) = contact_forces(
             self.is_wall, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y,
             _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
             bodies.velocity, bodies.angular_velocity,
-            self.history.values, self.rows_in_force(), len(model.normal.history_fields),
-            len(model.tangential.history_fields),
-            self.track_energy, normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
+            self.history.values, self.rows_in_force(), normal_fields, tangential_fields,
+            self.track_energy, normal_parameters, tangential_parameters, slip_from_elastic,
             dt, increment_dt, self.max_overlap_fraction, force, moment)
         if worst >= 0:
             self.overlap_error(ContactGeometry(rows, overlap, n_x, n_y, wall=wall))
@@ -245,13 +250,6 @@ class ContactStage:
         """The per-candidate arrays the compiled loop reads, in its order."""
         return (self.first, self.second, self.body_first, self.body_second, self.radius_first, self.radius_sum,
                 self.smaller_radius, self.kn, self.ks, self.tan_friction, self.effective_mass)
-
-    def law_parameters(self, law_codes: tuple) -> tuple:
-        """(normal code, p0, p1, tangential code, q0, slip from the elastic force, normal and tangential fields)."""
-        normal_code, (p0, p1), tangential_code, q0 = law_codes
-        model = self.model
-        return (normal_code, p0, p1, tangential_code, q0, model.slip_limit_force == "elastic",
-                len(model.normal.history_fields), len(model.tangential.history_fields))
 
     def record_in_force(self, rows: np.ndarray, overlap: np.ndarray, normal_force: np.ndarray, shear_force: np.ndarray,
                    n_x: np.ndarray, n_y: np.ndarray, point_x: np.ndarray, point_y: np.ndarray,
@@ -309,7 +307,7 @@ class DiscPairContacts(ContactStage):
         return narrow_phase.disc_pairs(x, y, self.first, self.second, self.radius_sum, signed_overlap)
 
     def _compiled_geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed: bool):
-        rows, overlap, n_x, n_y, signed_overlap = _compiled.disc_pairs(x, y, self.first, self.second,
+        rows, overlap, n_x, n_y, signed_overlap = compiled_geometry.disc_pairs(x, y, self.first, self.second,
                                                                        self.radius_sum, signed)
         return rows, overlap, n_x, n_y, None, signed_overlap
 
@@ -369,7 +367,7 @@ class DiscWallContacts(ContactStage):
 
     def _compiled_geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed: bool):
         w = walls
-        return _compiled.disc_walls(x, y, self.row_disc, self.row_wall, self.run_start, self.radius_sum, w.kind,
+        return compiled_geometry.disc_walls(x, y, self.row_disc, self.row_wall, self.run_start, self.radius_sum, w.kind,
                                     w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end,
                                     w.corner, signed)
 

@@ -6,7 +6,7 @@ A disc d of body b sits at :math:`\mathbf{x}_d = \mathbf{x}_b + R(\theta_b)\,\ma
 :math:`R(\theta_b)\,\mathbf{o}_d` is what the contact stages need for the moment arms.  For a
 scene of lone discs (every body one disc at its centre of mass) the positions are the bodies'
 own and there is no arm.  The stage keeps no state between steps; its compiled twin is
-``_disc_coordinates`` in :mod:`pydem_edu.compiled_steps`.
+``_disc_coordinates`` in :mod:`pydem_edu.compiled.step_template`.
 """
 
 from __future__ import annotations
