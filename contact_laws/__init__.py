@@ -2,7 +2,9 @@
 
 Normal laws: :class:`LinearElastic` (eq 4), :class:`HystereticCR` (eqs 8-9),
 :class:`WaltonBraun`, :class:`LinearDashpot`.  Tangential laws: :class:`Coulomb` (eqs 5-6),
-:class:`Frictionless`.  Bonds: :class:`Bond`.  Compose them with :class:`ContactModel`.
+:class:`Frictionless`.  Bonds: :class:`Bond`.  Compose them with :class:`ContactModel`.  A law
+of your own: a class and its one-contact function in a file, registered with :func:`register` and
+loaded with :func:`load_law_file` (or an entry point); it runs compiled like these.
 """
 
 from contact_laws.base import (
@@ -17,6 +19,7 @@ from contact_laws.bond import Bond, BondBatch
 from contact_laws.coulomb import Coulomb
 from contact_laws.frictionless import Frictionless
 from contact_laws.hysteretic_cr import HystereticCR
+from contact_laws.law_files import load_law_file
 from contact_laws.linear_dashpot import LinearDashpot
 from contact_laws.linear_elastic import LinearElastic
 from contact_laws.model import ContactModel
@@ -51,6 +54,7 @@ __all__ = [
     "available",
     "combined_friction",
     "get",
+    "load_law_file",
     "make",
     "register",
     "series_stiffness",

@@ -131,6 +131,28 @@ class NormalLaw(ContactLaw):
         """(V_f/V_i)**2 of one isolated normal impact, or None if the law has no closed form."""
         return None
 
+    #: the constructor parameter that a scenario's coefficient of rebound (CRd, CRs: (V_f/V_i)^2 of
+    #: one impact, eq 10) sets, or None for a law without one (it then accepts only CR = 1)
+    rebound_parameter: str | None = None
+
+    @classmethod
+    def from_rebound(cls, CR: float, **parameters: object) -> NormalLaw:
+        """The law whose impact returns (V_f/V_i)^2 = ``CR``, with its other ``parameters``.
+
+        What the scenarios call with their CRd and CRs.  The default passes CR as the constructor's
+        :attr:`rebound_parameter`; a law whose parameter is another quantity (LinearDashpot's
+        e = sqrt(CR)) overrides this.  A law without one accepts only CR = 1 (its impacts are what
+        they are) and raises InputError otherwise.
+        """
+        if cls.rebound_parameter is not None:
+            return cls(**{cls.rebound_parameter: CR}, **parameters)
+        if CR != 1.0:
+            from pydem_edu.errors import InputError  # here, not at the top: see require_in_range
+
+            raise InputError(f"{cls.__name__} has no coefficient of rebound (no rebound_parameter): CR = {CR!r} "
+                             "cannot be set; give CR = 1, or choose a law that takes one")
+        return cls(**parameters)
+
     def rest_stiffness_fraction(self) -> float:
         """Smallest F_n / (K_n U_n) at which the law can hold a contact at rest, in (0, 1].
 

@@ -50,6 +50,7 @@ class HystereticCR(NormalLaw):
     """
 
     history_fields = ("force", "normal_rate")
+    rebound_parameter = "CR"
 
     def __init__(self, CR: float = 0.5, resolve_turning_point: bool = True) -> None:
         self.CR = require_in_range("CR", CR, 0.0, 1.0, low_inclusive=False)

@@ -69,6 +69,8 @@ class LinearDashpot(NormalLaw):
     History per contact: none.  Contact duration: pi / sqrt(K_n/m_eff * (1 - zeta^2)).
     """
 
+    rebound_parameter = "e"  # set from CRd, CRs as e = sqrt(CR): from_rebound
+
     def __init__(self, e: float = 0.5) -> None:
         self.e = require_in_range("e", e, 0.0, 1.0, low_inclusive=False)
         log_e = math.log(self.e)
@@ -76,6 +78,11 @@ class LinearDashpot(NormalLaw):
 
     def get_params(self) -> dict[str, object]:
         return {"e": self.e}
+
+    @classmethod
+    def from_rebound(cls, CR: float, **parameters: object) -> LinearDashpot:
+        """The dashpot whose impact returns (V_f/V_i)^2 = CR: e = sqrt(CR)."""
+        return cls(e=math.sqrt(require_in_range("CR", CR, 0.0, 1.0, low_inclusive=False)), **parameters)
 
     def normal_force(self, batch: ContactBatch, history: History) -> tuple[np.ndarray, History]:
         c_n = 2.0 * self.damping_ratio * np.sqrt(batch.effective_mass * batch.kn)

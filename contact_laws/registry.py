@@ -11,6 +11,7 @@ after which ``contact_laws.get("my_law")`` returns the class and scenario files 
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable
 from importlib.metadata import entry_points
 
 from contact_laws.base import ContactLaw
@@ -30,6 +31,12 @@ def register(name: str, law: type[ContactLaw]) -> type[ContactLaw]:
         raise ValueError(f"a contact law named {name!r} is already registered ({existing.__module__}.{existing.__name__})")
     _registry[name] = law
     return law
+
+
+def unregister(names: Iterable[str]) -> None:
+    """Forget the laws registered as ``names`` (a law file that failed half-way: contact_laws.law_files)."""
+    for name in names:
+        _registry.pop(name, None)
 
 
 def _load_entry_points() -> None:

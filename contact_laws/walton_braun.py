@@ -33,6 +33,7 @@ class WaltonBraun(NormalLaw):
     """
 
     history_fields = ("max_overlap",)
+    rebound_parameter = "CR"
 
     def __init__(self, CR: float = 0.5) -> None:
         self.CR = require_in_range("CR", CR, 0.0, 1.0, low_inclusive=False)

@@ -6,7 +6,10 @@ experiment exp87, exp97, exp117), ``scenario`` (print a preset as an editable TO
 material, or the calibration of phi_m), ``section4`` (the repose tests and the three chutes
 beside the paper), ``sweep`` and ``sweep-report`` (parameter studies, locally or on a Dask
 cluster), ``table2-ensemble`` (Table 2 as means and spreads over a sweep's packing seeds), ``demo``
-(a small clump avalanche) and ``bench`` (throughput beside LAMMPS).
+(a small clump avalanche), ``bench`` (throughput beside LAMMPS) and ``laws`` (the registered
+contact laws and their parameters).  ``run``, ``scenario``, ``sweep`` and ``laws`` take
+``--law-file PATH`` (repeatable): a Python file of the user's own that registers contact laws
+(:mod:`contact_laws.law_files`), loaded before anything else, so that a scenario can name them.
 
 A mistake in the input (a missing, unreadable or malformed file, a bad value, an unknown name, an
 existing file given as an output directory) is one line on stderr naming it, exit status 2; a run
@@ -112,6 +115,31 @@ def _print_metrics(name: str, metrics: dict) -> None:
     for key, value in (metrics.get("ours") or {}).items():
         text = "-" if value is None else f"{value:.4g}"
         print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:.4g})" if key in paper else ""))
+
+
+def _laws(args: argparse.Namespace) -> int:
+    """Print every registered contact law: its kind, parameters (defaults), history and kernel."""
+    from contact_laws import registry
+    from contact_laws.base import NormalLaw, TangentialLaw, own_scalar_twin
+    from contact_laws.bond import Bond
+
+    for name in registry.available():
+        law = registry.get(name)
+        kind = ("normal" if issubclass(law, NormalLaw) else "tangential" if issubclass(law, TangentialLaw)
+                else "bond" if issubclass(law, Bond) else "law")
+        try:
+            instance = law()
+        except Exception as error:  # a law without defaults: say what its constructor needs
+            print(f"{name} ({kind}, {law.__module__}.{law.__qualname__}): needs arguments ({error})")
+            continue
+        params = ", ".join(f"{key}={value!r}" for key, value in instance.get_params().items()) or "none"
+        history = ", ".join(law.history_fields) or "none"
+        engine = "compiled" if kind in ("normal", "tangential") and own_scalar_twin(instance) is not None else "numpy"
+        rebound = getattr(law, "rebound_parameter", None)
+        extra = f"; CRd/CRs set {rebound}" if rebound else ""
+        print(f"{name} ({kind}, {law.__module__}.{law.__qualname__}): parameters {params}; history {history}; "
+              f"runs {engine}{extra}")
+    return 0
 
 
 def _scenario(args: argparse.Namespace) -> int:
@@ -247,7 +275,14 @@ def build_parser() -> argparse.ArgumentParser:
     from pydem_edu.scenarios.kinds import scenario_kinds
 
     presets = "; ".join(f"{kind.name}: {', '.join(kind.presets())}" for kind in scenario_kinds().values())
-    run = commands.add_parser("run", help="run a scenario of any kind (" + ", ".join(scenario_kinds())
+    law_files = argparse.ArgumentParser(add_help=False)
+    law_files.add_argument("--law-file", action="append", default=[], metavar="PATH",
+                           help="a Python file that registers contact laws of your own, loaded first so that a "
+                           "scenario can name them (repeatable; it runs as an import does)")
+    laws = commands.add_parser("laws", parents=[law_files], help="list the registered contact laws, their parameters "
+                               "and history, and which run compiled")
+    laws.set_defaults(handler=_laws)
+    run = commands.add_parser("run", parents=[law_files], help="run a scenario of any kind (" + ", ".join(scenario_kinds())
                               + "): a preset or a scenario .toml, to rest")
     run.add_argument("scenario", help=f"a preset ({presets}) or a scenario file (see `pydem-edu scenario`)")
     run.add_argument("--out", required=True, help="output directory")
@@ -261,7 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--cache", default=None, help="directory of reusable REDF packings (default: none)")
     run.set_defaults(handler=_run)
 
-    scenario = commands.add_parser("scenario", help="print a preset of any kind (" + ", ".join(scenario_kinds())
+    scenario = commands.add_parser("scenario", parents=[law_files],
+                                   help="print a preset of any kind (" + ", ".join(scenario_kinds())
                                    + ") as a TOML scenario file to copy and edit")
     scenario.add_argument("scenario", help=f"a preset ({presets}), or a .toml file to normalise")
     scenario.add_argument("--quick", action="store_true", help="the preset's quick version")
@@ -336,7 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
                           help="run nothing: rewrite the tables and figures of OUT from its section4.json")
     section4.set_defaults(handler=_section4)
 
-    sweep = commands.add_parser("sweep", help="run a parameter study (a sweep file; see pydem_edu/sweeps/spec.py)")
+    sweep = commands.add_parser("sweep", parents=[law_files],
+                                help="run a parameter study (a sweep file; see pydem_edu/sweeps/spec.py)")
     sweep.add_argument("file", help="the sweep file (.toml)")
     sweep.add_argument("--out", default=None, help="sweep directory (default: the file's name without .toml)")
     sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
@@ -402,6 +439,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         with sigterm_raises():  # SIGTERM (a scheduler's stop) ends a command as Ctrl-C does: cleanly
+            if getattr(args, "law_file", None):
+                from contact_laws.law_files import load_law_file
+
+                for path in args.law_file:
+                    load_law_file(path)
             return args.handler(args)
     except KeyboardInterrupt as interrupt:  # Ctrl-C: 130; SIGTERM: 143
         return exit_status(interrupt)

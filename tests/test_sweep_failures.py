@@ -245,7 +245,7 @@ def test_a_run_that_kills_its_worker_every_time_fails_alone(tmp_path, monkeypatc
 
 
 def _kills_its_dask_worker_the_first_time(kind: str, scenario_fields: dict, directory: str,
-                                          cache_dir: str | None = None) -> dict:
+                                          cache_dir: str | None = None, law_files: tuple[str, ...] = ()) -> dict:
     """``execute_run`` on a Dask worker, except that the run of seed 0 first leaves a partial directory
     and kills its worker process (once: the marker file ``worker-killed`` in the sweep directory says so).
 
@@ -262,7 +262,7 @@ def _kills_its_dask_worker_the_first_time(kind: str, scenario_fields: dict, dire
         (Path(directory) / "partial.txt").write_text("the remains of an attempt killed mid-run")
         marker.write_text(str(os.getpid()))
         os._exit(70)
-    return execute_run(kind, scenario_fields, directory, cache_dir)
+    return execute_run(kind, scenario_fields, directory, cache_dir, law_files)
 
 
 def test_a_run_whose_dask_worker_dies_is_retried_and_recorded_done(tmp_path, monkeypatch):

@@ -25,9 +25,8 @@ ones listed).
 
 from __future__ import annotations
 
-import difflib
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -36,7 +35,6 @@ import numpy as np
 from contact_laws.bond import Bond
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
-from contact_laws.registry import make as make_law
 from pydem_edu import timestep
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import CundallLocalDamping, NoDamping
@@ -47,6 +45,7 @@ from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, fill_count, polygon_area, redf_pack, require_packing_porosity
 from pydem_edu.scenarios.banton2009 import PAPER_PARTICLE_COUNTS, TABLE2, Section3Geometry, preset
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.law_choice import check_law_parameters, make_normal_law, normal_law_class
 from pydem_edu.scenarios.preparation import particles_time_step_report, settle
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
@@ -63,9 +62,6 @@ PARTICLE_TYPES = {
 #: a porosity of 24 %: a box only about six particles thick cannot be packed to 18 % at a low
 #: pressure (the walls' loosening of the packing spans a large part of it)
 QUICK = {"particle_scale": 3.0, "porosity": 0.24}
-
-#: normal laws a scenario may name (each takes the coefficient of rebound or restitution)
-NORMAL_LAWS = ("hysteretic_cr", "walton_braun", "linear_dashpot")
 
 #: The fewest particles a release region may hold (as REDF will fill it: ``fill_count``).  The
 #: deposit's measurements are statistics over the particles (the median particle the gap rules
@@ -92,8 +88,10 @@ class AvalancheParameters:
 
     Parameters (Table 2): ``particle_type`` "A" | "B" | "C"; ``phi_m`` interparticle and
     ``delta`` substratum friction angles; ``CRd``, ``CRs`` coefficients of rebound between
-    particles and with the substratum (eq 9); ``normal_law`` one of NORMAL_LAWS
-    (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2);
+    particles and with the substratum (eq 9); ``normal_law`` any registered normal law
+    (``pydem-edu laws``; :mod:`~pydem_edu.scenarios.law_choice`), whose rebound parameter CRd and
+    CRs set (linear_dashpot reads CR as e^2, so that every law returns the same (V_f/V_i)^2), with
+    ``law_parameters`` its other parameters (a table, the same for both contacts);
     ``slip_limit_force`` which normal force bounds the Coulomb slip (eq 6): "elastic" (default:
     PFC2D's own K_n U_n, with eqs 8-9 applied as corrective forces beside it, the paper's section 2
     reading) or "applied" (the corrected force itself); the two differ only where CR < 1
@@ -146,6 +144,7 @@ class AvalancheParameters:
     CRd: float = 1.0
     CRs: float = 1.0
     normal_law: str = "hysteretic_cr"
+    law_parameters: dict[str, float] = field(default_factory=dict)
     slip_limit_force: str = "elastic"
     density: float = 3283.0
     kn: float = 3.0e8
@@ -178,10 +177,8 @@ class AvalancheParameters:
         require_in_range("dt_safety", self.dt_safety, 0.0, 1.0, low_inclusive=False)
         if self.type_c_body not in ("clump", "cluster"):
             raise InputError(f"type_c_body = {self.type_c_body!r}; allowed: 'clump', 'cluster'")
-        if self.normal_law not in NORMAL_LAWS:
-            close = difflib.get_close_matches(self.normal_law, NORMAL_LAWS, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise InputError(f"normal_law = {self.normal_law!r}{hint}; allowed: {', '.join(NORMAL_LAWS)}")
+        normal_law_class(self.normal_law)
+        object.__setattr__(self, "law_parameters", check_law_parameters(self.law_parameters))
         if self.slip_limit_force not in SLIP_LIMIT_FORCES:
             raise InputError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         for name in ("phi_m", "delta"):
@@ -213,7 +210,8 @@ class AvalancheParameters:
         largest = self.particle_scale * (1.0 + self.dispersity)  # size factors in [1 - d, 1 + d]
         mass = self.density * math.pi * sum(r * r for _, _, r in base.discs) * largest * largest  # sum of disc areas
         radius = min(r for _, _, r in base.discs) * largest
-        rest = min(self.CRd, self.CRs) if self.normal_law == "hysteretic_cr" else 1.0
+        particle_model, wall_model = self.contact_models()
+        rest = min(particle_model.normal.rest_stiffness_fraction(), wall_model.normal.rest_stiffness_fraction())
         # eq 1 as 1 / (1/k_i + 1/k_j) here: k_i k_j / (k_i + k_j) underflows to 0 for a tiny k and
         # overflows for a huge one, and this check must refuse the one and pass the other.  The
         # engine's contact_laws.base.series_stiffness stays as it is: its last bits feed every run.
@@ -297,13 +295,12 @@ class AvalancheParameters:
 
     def contact_models(self) -> tuple[ContactModel, ContactModel]:
         """(particle model with CRd, wall model with CRs): normal_law + Coulomb (+ unbreakable bonds)."""
-        def normal(cr: float):
-            return make_law(self.normal_law, e=math.sqrt(cr)) if self.normal_law == "linear_dashpot" \
-                else make_law(self.normal_law, CR=cr)
+        def normal(cr: float, name: str):
+            return make_normal_law(self.normal_law, cr, self.law_parameters, name)
         bond = Bond()  # R_t = R_s = infinity: a C particle never breaks (the paper's "rigid contact laws")
         slip = self.slip_limit_force
-        return (ContactModel(normal(self.CRd), Coulomb(), bond=bond, slip_limit_force=slip),
-                ContactModel(normal(self.CRs), Coulomb(), slip_limit_force=slip))
+        return (ContactModel(normal(self.CRd, "CRd"), Coulomb(), bond=bond, slip_limit_force=slip),
+                ContactModel(normal(self.CRs, "CRs"), Coulomb(), slip_limit_force=slip))
 
     def packing_inputs(self) -> dict[str, object]:
         """What the packing depends on (to reuse one packing across models): these parameters, the
@@ -441,7 +438,8 @@ UNITS = {"phi_m": "deg", "delta": "deg", "density": "kg/m^3", "kn": "N/m", "ks":
           "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the bed",
           "particle_type": "A discs, B clumps, C clusters",
           "type_c_body": "clump (rigid) or cluster (bonded)",
-          "dt_safety": "of the stability limit", "normal_law": ", ".join(NORMAL_LAWS),
+          "dt_safety": "of the stability limit", "normal_law": "a registered normal law (pydem-edu laws)",
+          "law_parameters": "the normal law's other parameters",
           "slip_limit_force": "applied or elastic (the normal force of eq 6's slip test)",
           "particle_scale": "x the paper's sizes", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]"}
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -35,7 +35,6 @@ import numpy as np
 
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import SLIP_LIMIT_FORCES, ContactModel
-from contact_laws.registry import make as make_law
 from pydem_edu import timestep
 from pydem_edu.bodies.shapes import ParticleShape
 from pydem_edu.damping import NoDamping
@@ -44,6 +43,7 @@ from pydem_edu.materials import Material
 from pydem_edu.packing.cache import cached_packing
 from pydem_edu.packing.redf import Packing, redf_pack, require_packing_porosity
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.law_choice import check_law_parameters, make_normal_law, normal_law_class
 from pydem_edu.scenarios.preparation import particles_time_step_report
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
@@ -137,6 +137,8 @@ class ChuteScenario:
     CRd: float = 0.61**2
     CRs: float = 0.61**2
     slip_limit_force: str = "applied"
+    normal_law: str = "hysteretic_cr"
+    law_parameters: dict[str, float] = field(default_factory=dict)
     kn: float = 1.0e6
     ks: float = 1.0e6
     kn_bed: float = 1.0e6
@@ -166,6 +168,8 @@ class ChuteScenario:
             require_in_range(name, getattr(self, name), 0.0, 90.0, high_inclusive=False, unit="deg")
         for name in ("CRd", "CRs"):
             require_in_range(name, getattr(self, name), 0.0, 1.0, low_inclusive=False)
+        normal_law_class(self.normal_law)
+        object.__setattr__(self, "law_parameters", check_law_parameters(self.law_parameters))
         if self.slip_limit_force not in SLIP_LIMIT_FORCES:
             raise InputError(f"slip_limit_force = {self.slip_limit_force!r}; allowed: {', '.join(SLIP_LIMIT_FORCES)}")
         require_in_range("slope_deg", self.slope_deg, 0.0, 90.0, low_inclusive=False, high_inclusive=False, unit="deg")
@@ -278,10 +282,12 @@ class ChuteScenario:
         return Material(kn=self.kn_bed, ks=self.ks_bed, friction_deg=self.delta)
 
     def contact_models(self) -> tuple[ContactModel, ContactModel]:
-        """(particle model with CRd, bed model with CRs): HystereticCR + Coulomb."""
+        """(particle model with CRd, bed model with CRs): ``normal_law`` (HystereticCR by default) + Coulomb."""
         slip = self.slip_limit_force
-        return (ContactModel(make_law("hysteretic_cr", CR=self.CRd), Coulomb(), slip_limit_force=slip),
-                ContactModel(make_law("hysteretic_cr", CR=self.CRs), Coulomb(), slip_limit_force=slip))
+        return (ContactModel(make_normal_law(self.normal_law, self.CRd, self.law_parameters, "CRd"), Coulomb(),
+                             slip_limit_force=slip),
+                ContactModel(make_normal_law(self.normal_law, self.CRs, self.law_parameters, "CRs"), Coulomb(),
+                             slip_limit_force=slip))
 
     def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Start of the curved part (tangent point), unit vector down the incline, unit normal out of it."""
@@ -323,6 +329,7 @@ class ChuteScenario:
 
 _UNITS = {"material": "vestolen or glass", "particle_count": "2-D particles (Table 5), / particle_scale^2",
           "phi_m": "deg", "delta": "deg", "CRd": "(V_f/V_i)^2 between particles", "CRs": "(V_f/V_i)^2 with the lining",
+          "normal_law": "a registered normal law (pydem-edu laws)", "law_parameters": "the normal law's other parameters",
           "slip_limit_force": "applied or elastic (the normal force of eq 6's slip test)", "kn": "N/m", "ks": "N/m",
           "kn_bed": "N/m", "ks_bed": "N/m", "porosity": "sum of disc areas", "dispersity": "sizes in [1-d, 1+d]",
           "particle_scale": "x the experiment's sizes", "slope_deg": "deg", "arc_radius": "m", "gate_distance": "m",

@@ -55,6 +55,8 @@ def describe_type(kind: object) -> str:
         item = describe_type(typing.get_args(kind)[0])
         plural = {"a number": "numbers", "an integer": "integers", "a string": "strings"}.get(item)
         return f"a list of {plural or item.replace('a list', 'lists', 1)}"
+    if typing.get_origin(kind) is dict:
+        return "a table of numbers or true/false ({ name = value, ... })"
     return _EXPECTED.get(kind, getattr(kind, "__name__", str(kind)))
 
 
@@ -69,6 +71,11 @@ def coerce_value(name: str, value: object, kind: type, where: str) -> object:
             return tuple(coerce_value(name, v, item, where) for v in value)
         except InputError:
             raise InputError(f"{where}: {name} = {value!r} must be {describe_type(kind)}") from None
+    if typing.get_origin(kind) is dict:  # a table of numbers and booleans (a law's parameters)
+        if not isinstance(value, dict) or not all(isinstance(k, str) and isinstance(v, int | float | bool)
+                                                  for k, v in value.items()):
+            raise InputError(f"{where}: {name} = {value!r} must be {describe_type(kind)}")
+        return dict(value)
     if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
         return float(value)
     if isinstance(value, kind) and not (kind is int and isinstance(value, bool)):
@@ -116,6 +123,8 @@ def _toml_value(value: object) -> str:
         return repr(value)
     if isinstance(value, tuple):
         return "[" + ", ".join(_toml_value(item) for item in value) + "]"
+    if isinstance(value, dict):  # an inline table
+        return "{ " + ", ".join(f"{key} = {_toml_value(item)}" for key, item in value.items()) + " }" if value else "{}"
     return str(value)
 
 

@@ -40,7 +40,7 @@ Contacts: HystereticCR(CRd) + Coulomb with phi_m between all particles, the fixe
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -48,7 +48,6 @@ import numpy as np
 
 from contact_laws.coulomb import Coulomb
 from contact_laws.model import ContactModel
-from contact_laws.registry import make as make_law
 from pydem_edu import timestep
 from pydem_edu.bodies.base import Body
 from pydem_edu.bodies.shapes import ParticleShape
@@ -58,6 +57,7 @@ from pydem_edu.materials import Material
 from pydem_edu.packing.redf import redf_pack, require_packing_porosity
 from pydem_edu.scenarios.chute import LAB_MATERIALS, require_lab_material
 from pydem_edu.scenarios.files import check_changes, refuse_name_with_preset, scenario_from_file, scenario_to_toml
+from pydem_edu.scenarios.law_choice import check_law_parameters, make_normal_law, normal_law_class
 from pydem_edu.scenarios.preparation import particles_time_step_report
 from pydem_edu.simulation import Simulation
 from pydem_edu.validation import require_count, require_in_range, require_memory, require_positive
@@ -81,7 +81,8 @@ class ReposeScenario:
 
     ``material`` ("vestolen" or "glass"), ``phi_m`` (default: the material's Table 5 value),
     ``CRd`` (default: the material's particle-particle rebound, as in the chute), ``count``
-    particles, the hopper (``outlet_diameters``, ``hopper_half_angle`` [deg from the vertical]),
+    particles, ``normal_law`` (any registered normal law, CRd its rebound; ``law_parameters`` its
+    other parameters), the hopper (``outlet_diameters``, ``hopper_half_angle`` [deg from the vertical]),
     ``porosity`` and ``dispersity`` of the REDF packing, ``seed``, stiffness ``kn`` = ``ks``;
     ``base_extent`` (half-length of the fixed base in heap heights), ``base_disc_factor`` (the
     fixed discs' radius over the material's disc radius: 1 by default; smaller makes a smoother
@@ -111,6 +112,8 @@ class ReposeScenario:
     seed: int = 0
     kn: float = 1.0e6
     ks: float = 1.0e6
+    normal_law: str = "hysteretic_cr"
+    law_parameters: dict[str, float] = field(default_factory=dict)
     base_extent: float = 4.0
     base_disc_factor: float = 1.0
     settle_damping: float = 0.7
@@ -131,6 +134,8 @@ class ReposeScenario:
             require_in_range("phi_m", self.phi_m, 0.0, 90.0, high_inclusive=False, unit="deg")
         if self.CRd is not None:
             require_in_range("CRd", self.CRd, 0.0, 1.0, low_inclusive=False)
+        normal_law_class(self.normal_law)
+        object.__setattr__(self, "law_parameters", check_law_parameters(self.law_parameters))
         if not isinstance(self.count, int) or isinstance(self.count, bool) or self.count < 20:
             raise InputError(f"count = {self.count!r} must be an integer >= 20")
         require_in_range("hopper_half_angle", self.hopper_half_angle, 0.0, 80.0, unit="deg")
@@ -228,7 +233,8 @@ class ReposeScenario:
         return self.base_disc_factor * self.disc_radius
 
     def contact_model(self) -> ContactModel:
-        return ContactModel(make_law("hysteretic_cr", CR=self.rebound), Coulomb())
+        """``normal_law`` (HystereticCR by default) with CRd + Coulomb, for every contact."""
+        return ContactModel(make_normal_law(self.normal_law, self.rebound, self.law_parameters, "CRd"), Coulomb())
 
     @property
     def particle_length(self) -> float:
@@ -335,6 +341,7 @@ class ReposeScenario:
 _UNITS = {"name": "heap-MATERIAL by default", "material": "vestolen or glass",
           "phi_m": "deg (default: the material's Table 5 value)",
           "CRd": "(V_f/V_i)^2 between particles (default: the material's)", "count": "particles",
+          "normal_law": "a registered normal law (pydem-edu laws)", "law_parameters": "the normal law's other parameters",
           "outlet_diameters": "particle lengths", "hopper_half_angle": "deg from the vertical",
           "outlet_height_factor": "of the heap's expected height", "porosity": "sum of disc areas",
           "dispersity": "sizes in [1-d, 1+d]", "kn": "N/m", "ks": "N/m", "base_extent": "heap heights",

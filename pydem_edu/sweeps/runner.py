@@ -43,6 +43,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
+from contact_laws.law_files import loaded_law_files
 from pydem_edu.errors import InputError
 from pydem_edu.io.files import make_directory
 from pydem_edu.sweeps.index import LEASE_S, Coordinator, SweepIndex
@@ -69,9 +70,15 @@ def summarize(metrics: dict) -> dict:
     return summary
 
 
-def execute_run(kind: str, scenario_fields: dict, directory: str, cache_dir: str | None = None) -> dict:
+def execute_run(kind: str, scenario_fields: dict, directory: str, cache_dir: str | None = None,
+                law_files: tuple[str, ...] = ()) -> dict:
     """Run one scenario of ``kind`` (a registered kind's name, :mod:`pydem_edu.scenarios.kinds`) into
-    ``directory`` (in a worker process); returns {"metrics", "wall_s", "reused"}."""
+    ``directory`` (in a worker process); returns {"metrics", "wall_s", "reused"}.  ``law_files``: the
+    coordinator's law files (:func:`contact_laws.law_files.loaded_law_files`), loaded first, so that a
+    scenario naming a law of the user's own finds it in the worker too."""
+    from contact_laws.law_files import load_law_files
+
+    load_law_files(law_files)
     out = Path(directory)
     done = out / "metrics.json"
     if done.exists():  # finished earlier (the coordinator stopped before recording it): never redone
@@ -292,7 +299,8 @@ def _run_pool(spec: SweepSpec, index: SweepIndex, claims: _Claims, out: Path, ru
                 key, fields = run
                 _clear_interrupted_attempt(out / "runs" / key)
                 try:
-                    future = pool.submit(execute_run, spec.kind, fields, str(out / "runs" / key), cache)
+                    future = pool.submit(execute_run, spec.kind, fields, str(out / "runs" / key), cache,
+                                         loaded_law_files())
                 except BrokenProcessPool:  # a worker died while runs were still being submitted
                     lost.append(run)
                     broken = True
@@ -341,7 +349,7 @@ def _run_on_dask(spec: SweepSpec, index: SweepIndex, claims: _Claims, out: Path,
             # whose worker dies is rescheduled by the scheduler itself, up to its allowed-failures (3 by
             # default) deaths, after which the future raises KilledWorker and the run is recorded as failed.
             future = client.submit(execute_run, spec.kind, fields, str((out / "runs" / key).resolve()), cache,
-                                   key=f"pydem-run-{key}-{wallclock.time_ns()}", pure=False)
+                                   loaded_law_files(), key=f"pydem-run-{key}-{wallclock.time_ns()}", pure=False)
             in_flight[future] = key
             future.add_done_callback(finished.put)
 
