@@ -79,3 +79,26 @@ flow_time = 1.0
 sample_interval = 0.1
 frame_interval = 0.5
 """
+
+
+def registered_normal_laws(rebounds: tuple[float, ...] = (0.2, 1.0)) -> list:
+    """An instance of every registered normal law (built-in or from an installed package), at each of
+    ``rebounds`` (its coefficient of rebound, NormalLaw.from_rebound) where it has one, else with its
+    defaults: the tests iterate the registry, never a list of their own."""
+    from contact_laws import registry
+    from contact_laws.base import NormalLaw
+
+    laws = []
+    for name in registry.available():
+        law = registry.get(name)
+        if issubclass(law, NormalLaw):
+            laws += [law.from_rebound(cr) for cr in rebounds] if law.rebound_parameter else [law()]
+    return laws
+
+
+def registered_tangential_laws() -> list:
+    """An instance of every registered tangential law, with its defaults."""
+    from contact_laws import registry
+    from contact_laws.base import TangentialLaw
+
+    return [registry.get(name)() for name in registry.available() if issubclass(registry.get(name), TangentialLaw)]

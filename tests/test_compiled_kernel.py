@@ -16,14 +16,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun
+from contact_laws import ContactModel, Coulomb, Frictionless, HystereticCR, LinearElastic, WaltonBraun
 from contact_laws.base import ContactBatch, NormalLaw
 from pydem_edu import Arc, CundallLocalDamping, Segment, Simulation, VelocityVerlet, slope_arc_flat
 from pydem_edu.compiled import geometry as compiled
 from pydem_edu.scenarios.column_collapse import column_collapse
 from pydem_edu.walls import WallArrays
 
-from .helpers import BED, mixed_bodies
+from .helpers import BED, mixed_bodies, registered_normal_laws, registered_tangential_laws
 
 
 def _mixed_scene(kernel: str, particle_model: ContactModel, wall_model: ContactModel, **options) -> Simulation:
@@ -87,6 +87,27 @@ def test_compiled_kernel_follows_the_numpy_reference(scene):
             assert reference.energy.dissipated_friction > 0.0 and reference.energy.dissipated_damping > 0.0
 
 
+#: every registered law through both kernels: each normal law with Coulomb, each tangential law with
+#: the linear spring (the registry, not a list: tests/helpers.py)
+REGISTERED_MODELS = [ContactModel(law, Coulomb()) for law in registered_normal_laws((0.3,))] + [
+    ContactModel(LinearElastic(), law) for law in registered_tangential_laws()]
+
+
+@pytest.mark.parametrize("model", REGISTERED_MODELS, ids=repr)
+def test_every_registered_law_runs_compiled_as_the_numpy_reference(model):
+    runs = {}
+    for kernel in ("numpy", "compiled"):
+        sim = column_collapse(8, 8, model=model, kernel=kernel)
+        assert sim.kernel == kernel
+        sim.run(steps=800)
+        runs[kernel] = sim
+    assert len(runs["numpy"].contacts) >= 8
+    scale = float(np.max(np.abs(runs["numpy"].bodies.position)))
+    np.testing.assert_allclose(runs["compiled"].bodies.position, runs["numpy"].bodies.position, rtol=0,
+                               atol=1e-11 * scale)
+    np.testing.assert_allclose(runs["compiled"].bodies.velocity, runs["numpy"].bodies.velocity, rtol=0, atol=1e-8)
+
+
 def test_compiled_kernel_is_chosen_only_when_every_law_has_a_twin():
     class Stiffening(NormalLaw):
         """A third-party law with no one-contact twin."""
@@ -115,17 +136,15 @@ positive = st.floats(1e-3, 1e3, allow_nan=False)
 def test_normal_twins_compute_what_the_array_laws_compute(overlap, increment, rate, kn, mass, history, cr):
     batch = ContactBatch(np.array([overlap]), np.array([increment]), np.array([rate]), np.array([0.0]),
                          np.array([kn]), np.array([kn]), np.array([0.5]), np.array([mass]), 1e-5)
-    for law, field in ((HystereticCR(CR=cr), "force"), (WaltonBraun(CR=cr), "max_overlap"),
-                       (LinearDashpot(e=cr), None), (LinearElastic(), None)):
-        if isinstance(law, WaltonBraun):
-            history_value = abs(history) * 1e-8 + max(overlap, 0.0)  # U_max >= U_n
-        else:
-            history_value = history
-        arrays = {field: np.array([history_value])} if field else {}
-        second = 0.0
-        if len(law.history_fields) > 1:  # the hysteretic law's rate of the last step
-            second = rate - increment * 1e4
-            arrays[law.history_fields[1]] = np.array([second])
+    for law in registered_normal_laws((cr,)):
+        arrays = {}
+        for name in law.history_fields:  # a value of the field's kind
+            if name == "max_overlap":
+                arrays[name] = np.array([abs(history) * 1e-8 + max(overlap, 0.0)])  # U_max >= U_n
+            elif "rate" in name:
+                arrays[name] = np.array([rate - increment * 1e4])  # the rate of the last step
+            else:
+                arrays[name] = np.array([history])
         force, new = law.normal_force(batch, arrays)
         stored = law.stored_energy(batch, force, new)
         twin, params = law.scalar_twin()
@@ -143,7 +162,7 @@ def test_normal_twins_compute_what_the_array_laws_compute(overlap, increment, ra
 def test_tangential_twins_compute_what_the_array_laws_compute(increment, ks, tan, normal_force, before, rs):
     batch = ContactBatch(np.array([1e-3]), np.array([0.0]), np.array([0.0]), np.array([increment]),
                          np.array([ks]), np.array([ks]), np.array([tan]), np.array([1.0]), 1e-5)
-    for law in (Coulomb(Rs=rs), Frictionless()):
+    for law in (*registered_tangential_laws(), Coulomb(Rs=rs)):
         arrays = {"shear_force": np.array([before])} if law.history_fields else {}
         force, new = law.shear_force(batch, np.array([normal_force]), arrays)
         stored = law.stored_energy(batch, force, new)

@@ -14,19 +14,19 @@ import numpy as np
 import pytest
 
 import contact_laws
-from contact_laws import Coulomb, Frictionless, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun, registry
+from contact_laws import Coulomb, HystereticCR, LinearDashpot, LinearElastic, WaltonBraun, registry
 from contact_laws.base import ContactBatch, NormalLaw
 from contact_laws.testing import REFINEMENT, check_contact_law, restitution_allowance
 from pydem_edu.measure.impacts import normal_impact
 
+from .helpers import registered_normal_laws, registered_tangential_laws
+
 RESTITUTIONS = (0.1, 0.2, 0.5, 0.9, 1.0)  # e or CR in (0, 1]: 0.1 strongly dissipative ... 1 elastic
 FRICTION_DEG = (None, 0.0, 10.0, 25.0, 45.0, 80.0)  # phi_m [deg]; None: the suite's random [0, 45]
-NORMAL_LAWS = [
-    LinearElastic(),
-    *(HystereticCR(cr) for cr in RESTITUTIONS),
-    *(WaltonBraun(cr) for cr in RESTITUTIONS),
-    *(LinearDashpot(e) for e in RESTITUTIONS),
-]
+#: every registered normal law (the registry, not a list: tests/helpers.py) at CR = (V_f/V_i)^2 across
+#: RESTITUTIONS (NormalLaw.from_rebound), or with its defaults where it has no rebound; and the
+#: dashpot down to e = 0.1 (CR = 0.01), its most dissipative case
+NORMAL_LAWS = [*registered_normal_laws(RESTITUTIONS), LinearDashpot(0.1), LinearDashpot(0.2)]
 # omega dt = sqrt(K_n/m_eff) dt of the suite's disc-disc impacts at the automatic step: dt = 0.1 x
 # 2/omega_max with omega_max = sqrt(3) omega (pydem_edu.timestep: a disc's w = 3/m); disc-wall
 # impacts have 0.2/sqrt(6), less.  Checked against the engine in the test that uses it.
@@ -52,7 +52,7 @@ def test_plain_eqs_8_9_pass_the_suite_within_their_turning_point_error(cr):
 
 
 @pytest.mark.parametrize("friction_deg", FRICTION_DEG, ids=lambda deg: "random" if deg is None else f"{deg:g}deg")
-@pytest.mark.parametrize("law", [Coulomb(), Coulomb(Rs=500.0), Frictionless()], ids=repr)
+@pytest.mark.parametrize("law", [*registered_tangential_laws(), Coulomb(Rs=500.0)], ids=repr)
 def test_tangential_laws_pass_the_suite(law, friction_deg):
     check_contact_law(law, friction_deg=friction_deg)
 

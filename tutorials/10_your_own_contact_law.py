@@ -18,17 +18,19 @@
 #
 # **Learning objectives**: after this tutorial you will be able to
 #
-# * write a normal contact law as a class over a batch of contacts, with its energy and stiffness;
-# * package it with an entry point so that every scenario finds it by name;
-# * check it with `check_contact_law` and try it in the small avalanche.
+# * write a normal contact law as a class over a batch of contacts, with its energy and stiffness,
+#   and its one-contact function, which the compiled engine runs at the speed of a built-in law;
+# * package it with an entry point (or load its file) so that every scenario finds it by name;
+# * check it with `check_contact_law`, try it in the small avalanche, and name it in a scenario of
+#   the paper's avalanche beside the built-in law.
 #
 # **Prerequisites**: tutorials 1 (the contact laws and their loops) and 4 (the small avalanche).
 # Python: classes, NumPy arrays, and a package's `pyproject.toml` (for its entry point).
 #
-# **Time** (wall time on the project's 2-core VM, measured on 2026-12-15 with the other core busy
-# with a background sweep: upper bounds):
-# quick version 43 s; full version 2.3 min (the new law in a larger small avalanche; measured on
-# 2026-12-14, docs/results/tutorials.md).
+# **Time** (wall time on the project's 2-core VM): the cells print their own wall times; the first
+# run of a new combination of laws also compiles it (15-25 s on that VM, once: the compiled code
+# is kept on disk). The paper's avalanche in the last section runs at 5 times the paper's particle
+# size in quick mode, at the quick version's size (3 times) in the full one.
 #
 # A contact law in pydem-edu is a small class over a *batch* of contacts (`contact_laws/base.py`):
 # it receives arrays (overlap U_n, its increment, the stiffness K_n, the effective mass, ...) and
@@ -42,7 +44,8 @@
 #
 # put it in a package `my_laws` with its entry point, check it with `check_contact_law` (the same
 # property suite the built-in laws pass, as scikit-learn's `check_estimator` does for estimators),
-# and swap it into the small avalanche of tutorial 4.
+# swap it into the small avalanche of tutorial 4, and name it in a scenario of the paper's
+# section 3 avalanche.
 #
 # The power 3/2 is Hertz's law for two *spheres* (a point contact whose contact area grows with the
 # overlap). It is not the law of a 2-D disc: two discs, or a disc and a plane, are cylinders in line
@@ -64,7 +67,9 @@ from contact_laws import ContactModel, Coulomb, HystereticCR, LinearElastic
 from contact_laws.testing import check_contact_law
 from pydem_edu.io.files import tutorial_output_directory
 from pydem_edu.measure.impacts import normal_impact
+from pydem_edu.runs.avalanche import run_avalanche
 from pydem_edu.scenarios import follow_to_rest, small_avalanche
+from pydem_edu.scenarios.avalanche import AvalancheScenario
 
 QUICK = os.environ.get("PYDEM_EDU_FULL", "0") != "1"
 OUT = tutorial_output_directory()  # $PYDEM_EDU_TUTORIAL_OUT, or tutorial_output/ at the repository root
@@ -76,7 +81,17 @@ OUT.mkdir(parents=True, exist_ok=True)
 # Two files: the law, and the `pyproject.toml` that declares it under the entry-point group. After
 # `pip install -e tutorial_output/my_laws`, `contact_laws.get("stiffening_spring")` finds it with no
 # import in your scenario. Here we put the package on `sys.path` and register it by hand, which is
-# what the entry point does when the package is installed.
+# what the entry point does when the package is installed. (Without a package: a single file that
+# ends with `contact_laws.register(...)`, loaded with `contact_laws.load_law_file(path)` or, on the
+# command line, `pydem-edu run my_scenario.toml --law-file my_law.py`.)
+#
+# The law has two texts of the same equation. The class's array methods are what the NumPy
+# reference path runs, over a whole batch of contacts. The function `stiffening_spring_contact`
+# is the same equation for one contact, on floats; `scalar_twin()` hands it and the law's
+# parameters to the compiled engine, which compiles it into its contact loop exactly as it does
+# the built-in laws' (`pydem_edu/compiled/kernel_cache.py`). Its arguments are the law's
+# parameters, then (U_n, dU_n, dU_n/dt, K_n, m_eff, dt), then one value per history field (none
+# here); it returns the force, the new history values and the stored energy.
 
 # %%
 package = OUT / "my_laws"
@@ -93,6 +108,8 @@ package = OUT / "my_laws"
 (package / "my_laws" / "__init__.py").write_text("")
 (package / "my_laws" / "stiffening.py").write_text(textwrap.dedent('''
     """A stiffening elastic normal spring, F_n = K_n U_0 (U_n / U_0)^(3/2) (Hertz's power for spheres)."""
+
+    import math
 
     import numpy as np
 
@@ -127,6 +144,17 @@ package = OUT / "my_laws"
 
         def expected_energy_ratio(self):
             return 1.0
+
+        def scalar_twin(self):
+            return stiffening_spring_contact, (self.reference_overlap,)
+
+
+    def stiffening_spring_contact(reference_overlap, overlap, overlap_increment, normal_rate, kn,
+                                  effective_mass, dt):
+        """One contact of StiffeningSpring: (F_n [N], stored energy [J])."""
+        u = max(overlap, 0.0)
+        force = kn * reference_overlap * math.pow(u / reference_overlap, 1.5)
+        return force, 0.4 * force * u
 '''))
 sys.path.insert(0, str(package))
 from my_laws.stiffening import StiffeningSpring  # noqa: E402
@@ -181,9 +209,12 @@ for name, particles in (("linear (HystereticCR, CR = 1)", ContactModel(Hystereti
           "of wall time")
 
 # %% [markdown]
-# `sim.kernel` shows `numpy` for the new law: the compiled kernel only knows the built-in laws'
-# one-contact twins (`scalar_twin()`), and any other law runs through the NumPy reference path,
-# correct but slower. To make yours fast, give it a `scalar_twin()` (docs/concepts.md).
+# `sim.kernel` shows `compiled` for the new law too: its `scalar_twin()` gave the engine its
+# one-contact function, compiled into the same loop as the built-in laws (its first run includes
+# the compile, printed in its wall time; a second run, or a new Python session, finds the compiled
+# code on disk). A law without `scalar_twin()` runs on the NumPy reference path, correct but
+# several times slower; `check_contact_law` (above) checks that the function and the array methods
+# compute the same thing, contact by contact.
 #
 # One promise of the law does not hold in the avalanche. `stiffness_factor()` returns 3, the tangent
 # stiffness (3/2) K_n (U_n/U_0)^(1/2) at U_n = 4 U_0, and the engine chooses the time step for that
@@ -218,6 +249,34 @@ figure.savefig(OUT / "10_your_own_contact_law.png", dpi=110)
 print(f"figure: {OUT / '10_your_own_contact_law.png'}")
 
 # %% [markdown]
+# ## Named in a scenario: the paper's avalanche
+#
+# A registered law is a name a scenario can use: `normal_law = "stiffening_spring"` with its
+# parameters as a table, `law_parameters = { reference_overlap = 0.001 }`, in a scenario file, or
+# the same keywords in Python. The paper's coefficients of rebound CRd and CRs set a law's rebound
+# parameter (`rebound_parameter`, CR for `HystereticCR`); our spring is elastic and has none, so it
+# runs model 3, whose CRd = CRs = 1. Both runs below are the section 3 avalanche of Figure 2 from the
+# same packing, the built-in law and ours, each to rest or to its time limit, and print the
+# paper's run-out L beside ours (`pydem-edu run` writes the same files).
+
+# %%
+site = (dict(particle_scale=5.0, porosity=0.3, max_settle_time=0.5, max_duration=6.0, flow_time=1.0)
+        if QUICK else {})
+deposits = {}
+for law_name, parameters in (("hysteretic_cr", {}), ("stiffening_spring", {"reference_overlap": 1e-3})):
+    scenario = AvalancheScenario.from_preset("model3", quick=True, normal_law=law_name, law_parameters=parameters,
+                                             **site)
+    out = OUT / f"10_model3_{law_name}"
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    metrics = run_avalanche(scenario, out, progress=False, vtk=False, animation=False, figures=False)
+    deposits[law_name] = metrics
+    paper_run_out = (metrics["paper"] or {}).get("L")
+    print(f"{law_name:18s} L = {metrics['ours']['L']:7.1f} m (the paper's model 3, at its own particle size: "
+          f"{paper_run_out} m); {metrics['stop_reason']} after {metrics['simulated_time_after_release_s']:.1f} s; "
+          f"{time.perf_counter() - started:.1f} s of wall time")
+
+# %% [markdown]
 # ## Paper and ours
 #
 # * **The paper's claim** (§2 [8]): eqs 8–9 were used "instead of equation (4)" by adding, at each
@@ -226,16 +285,14 @@ print(f"figure: {OUT / '10_your_own_contact_law.png'}")
 #   resolution". And of such local laws: "The main difficulties ... lie in the definition and
 #   determination of relevant parameters."
 # * **Ours**: a new law goes in as a class and an entry point, with no change to the engine; the
-#   stiffening spring passes `check_contact_law` (its impacts return (V_f/V_i)² within 0.04 % of 1,
-#   printed above) and Hertz's contact time, a slope of −0.200 (Exercise 1). In the small avalanche
-#   it runs on the NumPy path: the two runs above print their steps and wall times (33.8 s against
-#   0.5 s for the compiled linear law, on the project's VM on 2026-12-15, for 53217 steps against
-#   30400: its `stiffness_factor` of 3 makes the step √3 shorter). After 8 s the centre of the mass
-#   is at 13.9 m with it, 11.9 m with the linear law.
-# * **Status**: swapping a law without touching the scheme, at a cost in time: **holds**, though
-#   our cost is the missing compiled twin and the shorter step, not a correcting force (the law
-#   computes its force itself). The 2 m between the two centres: **not decided**: one packing, and
-#   both masses still move at 8 s.
+#   stiffening spring passes `check_contact_law` (its impacts return (V_f/V_i)² within a fraction of
+#   a percent of 1, printed above) and Hertz's contact time, a slope of −0.2 (Exercise 1). It runs
+#   compiled, like the built-in law: the runs above and below print their steps and wall times; its
+#   `stiffness_factor` of 3 makes its step √3 shorter, so it takes √3 times the steps.
+# * **Status**: swapping a law without touching the scheme: **holds**, and at the built-in's speed
+#   per step (our only cost is the shorter step; the paper's was a correcting force outside the
+#   scheme). The difference between the two runs' centres or run-outs: **not decided** by one
+#   packing; the Test it below is how to decide it.
 # * **Why**: the stiffening law is softer than the linear one below U_0 and stiffer above, so its
 #   impacts are shorter at the flow's speeds (Exercise 1: 10.1 ms against 11.0 ms at 0.5 m/s, 5.8 ms
 #   at 8 m/s) and longer only in the gentlest ones, below about 0.3 m/s; a granular flow
@@ -243,7 +300,7 @@ print(f"figure: {OUT / '10_your_own_contact_law.png'}")
 #   parameter that decides it, U_0, has no measured value here: the paper's difficulty in choosing
 #   the parameters of local laws, met at once.
 # * **Test it**: give both runs the same other packings, `seed=2` and `seed=3` in `small_avalanche`,
-#   and a longer `max_time` (30 s, both to rest; the stiffening run then takes a couple of minutes):
+#   and a longer `max_time` (30 s, both to rest):
 #   does the stiffening spring still carry the mass further? Then try `reference_overlap=1e-4`.
 
 # %% [markdown]
