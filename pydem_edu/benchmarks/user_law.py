@@ -97,7 +97,7 @@ def _child(function: str, *arguments: object, kernel_dir: str) -> dict:
     output = subprocess.run([sys.executable, "-c", code, json.dumps(arguments)], check=True, capture_output=True,
                             text=True, env=environment).stdout
     result = json.loads(output.strip().splitlines()[-1])
-    if isinstance(result, dict):
+    if function == "_first_step":
         result["process_s"] = time.perf_counter() - started  # the whole process: interpreter, imports, the work
     return result
 

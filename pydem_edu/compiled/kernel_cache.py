@@ -102,6 +102,20 @@ def law_function(law: NormalLaw | TangentialLaw) -> LawFunction | None:
     if twin is None:
         return None
     function, parameters = twin
+    values = np.array([float(p) for p in parameters], dtype=float)
+    normal = isinstance(law, NormalLaw)
+    key = (type(law), function, len(values), normal)
+    if key not in _checked:  # the checks below once per law class and function (a run looks its kernel up often)
+        _check_function(law, function, len(values), normal)
+        _checked.add(key)
+    return LawFunction(function, values, len(law.history_fields), normal)
+
+
+_checked: set[tuple] = set()
+
+
+def _check_function(law: NormalLaw | TangentialLaw, function: Callable, n_parameters: int, normal: bool) -> None:
+    """InputError if ``function`` cannot be compiled into a kernel (:func:`law_function`)."""
     name = type(law).__name__
     if not isinstance(function, types.FunctionType) or "<" in function.__qualname__:
         raise InputError(f"{name}.scalar_twin() gives {function!r}: the compiled engine needs a plain function "
@@ -110,18 +124,15 @@ def law_function(law: NormalLaw | TangentialLaw) -> LawFunction | None:
     if module is None or getattr(module, function.__name__, None) is not function:
         raise InputError(f"{name}.scalar_twin() gives {function.__qualname__}, which its module "
                          f"{function.__module__!r} does not hold under that name; the compiled engine imports it from there")
-    normal = isinstance(law, NormalLaw)
     fields = len(law.history_fields)
-    values = np.array([float(p) for p in parameters], dtype=float)
     inputs = NORMAL_INPUTS if normal else TANGENTIAL_INPUTS
     arguments = [p for p in inspect.signature(function).parameters.values()
                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
-    if len(arguments) != len(values) + len(inputs) + fields:
+    if len(arguments) != n_parameters + len(inputs) + fields:
         raise InputError(
             f"{name}.scalar_twin(): {function.__name__} takes {len(arguments)} arguments, but the engine calls it with "
-            f"the law's {len(values)} parameter(s), then ({', '.join(inputs)}), then its {fields} history value(s) "
-            f"({', '.join(law.history_fields) or 'none'}): {len(values) + len(inputs) + fields} in all")
-    return LawFunction(function, values, fields, normal)
+            f"the law's {n_parameters} parameter(s), then ({', '.join(inputs)}), then its {fields} history value(s) "
+            f"({', '.join(law.history_fields) or 'none'}): {n_parameters + len(inputs) + fields} in all")
 
 
 def model_functions(model: ContactModel) -> tuple[LawFunction, LawFunction] | None:
