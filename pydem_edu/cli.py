@@ -431,12 +431,39 @@ def _print_error(command: str, error: BaseException | str) -> None:
     print(f"pydem-edu {command}: error: {text}", file=sys.stderr)
 
 
+def _say_what_the_engine_does() -> None:
+    """The engine's INFO messages (a contact loop being compiled) on stderr, one line each, as the
+    drivers' progress lines are; a library user sees them by configuring ``logging`` themselves."""
+    import logging
+
+    class CurrentStderr(logging.StreamHandler):
+        """Writes to whatever ``sys.stderr`` is when a message comes (a caller may have replaced it)."""
+
+        pydem_edu_cli = True
+
+        @property
+        def stream(self):
+            return sys.stderr
+
+        @stream.setter
+        def stream(self, value: object) -> None:
+            pass
+
+    logger = logging.getLogger("pydem_edu")
+    if not any(getattr(handler, "pydem_edu_cli", False) for handler in logger.handlers):
+        handler = CurrentStderr()
+        handler.setFormatter(logging.Formatter("pydem-edu: %(message)s"))
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+
+
 def main(argv: list[str] | None = None) -> int:
     from pydem_edu.io.files import is_write_refusal
     from pydem_edu.runs.interrupts import exit_status, sigterm_raises
 
     os.environ.setdefault("MPLBACKEND", "Agg")  # the commands write figures to files, never to a window
     args = build_parser().parse_args(argv)
+    _say_what_the_engine_does()
     try:
         with sigterm_raises():  # SIGTERM (a scheduler's stop) ends a command as Ctrl-C does: cleanly
             if getattr(args, "law_file", None):

@@ -162,3 +162,23 @@ def test_an_unknown_law_or_parameter_in_a_scenario_is_refused_with_the_close_mat
     with pytest.raises(InputError, match=r"LinearElastic has no coefficient of rebound"):
         AvalancheScenario.from_preset("model3", normal_law="linear_elastic", CRd=0.5)
     assert AvalancheScenario.from_preset("model3", normal_law="linear_elastic").contact_models()[0].normal.get_params() == {}
+
+
+def test_a_kernel_about_to_be_compiled_is_announced_and_one_in_the_cache_is_not(tmp_path, monkeypatch, caplog):
+    """The first run of new laws waits 15-20 s for Numba: the engine says so on the ``pydem_edu`` logger
+    (the command line prints it); a kernel whose machine code is in Numba's cache loads silently."""
+    import logging
+
+    _, name, user_law = _user_copy(tmp_path)
+    monkeypatch.setenv("PYDEM_EDU_KERNEL_DIR", str(tmp_path / "kernels"))
+    functions = (*kernel_cache.model_functions(ContactModel(user_law(CR=0.3), Coulomb())),) * 2
+    with caplog.at_level(logging.INFO, logger="pydem_edu"):
+        kernel_cache._load(*kernel_cache.kernel_source(functions))  # imported, not compiled (Numba compiles lazily)
+    assert f"compiling the contact loop for particles {name} + coulomb, walls {name} + coulomb" in caplog.text
+    cached, text = kernel_cache.kernel_source(functions, parallel=True)
+    (tmp_path / "kernels" / "__pycache__").mkdir(exist_ok=True)
+    (tmp_path / "kernels" / "__pycache__" / f"{cached}.leapfrog_steps-400.py311.nbi").write_bytes(b"")
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="pydem_edu"):
+        kernel_cache._load(cached, text)
+    assert "compiling" not in caplog.text

@@ -34,6 +34,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import logging
 import os
 import sys
 import tempfile
@@ -48,6 +49,8 @@ import numpy as np
 from contact_laws.base import NormalLaw, TangentialLaw, own_scalar_twin, stale_twin_reason
 from contact_laws.model import ContactModel
 from pydem_edu.errors import InputError
+
+logger = logging.getLogger(__name__)
 
 #: the line of the template above which nothing goes into a kernel module
 KERNEL_BODY_MARKER = "# --- kernel body ---"
@@ -258,6 +261,17 @@ def _function_source(function: Callable) -> bytes:
         return code.co_code + repr(code.co_consts).encode() + repr(code.co_names).encode()
 
 
+def _has_machine_code(path: Path, name: str) -> bool:
+    """Whether Numba's cache holds the compiled time loop of the kernel module ``path`` (its index file,
+    beside the file or under NUMBA_CACHE_DIR)."""
+    import numba
+
+    folders = [path.parent / "__pycache__"]
+    if numba.config.CACHE_DIR:
+        folders.append(Path(numba.config.CACHE_DIR))
+    return any(any(folder.rglob(f"{name}.leapfrog_steps-*.nbi")) for folder in folders if folder.is_dir())
+
+
 def kernel_directory() -> Path:
     """The folder of the generated kernel modules (module docstring), created if needed."""
     configured = os.environ.get("PYDEM_EDU_KERNEL_DIR")
@@ -279,10 +293,17 @@ def kernel_directory() -> Path:
 
 
 def _load(name: str, text: str) -> types.ModuleType:
-    """Write the kernel module (atomically, unless the same text is there) and import it."""
+    """Write the kernel module (atomically, unless the same text is there) and import it; say, on the
+    ``pydem_edu`` logger (INFO: the command line prints it), when its loop will be compiled."""
     if name in sys.modules:
         return sys.modules[name]
     path = kernel_directory() / f"{name}.py"
+    if not _has_machine_code(path, name):
+        slots = dict(entry.split(" = ") for entry in text.split("Laws: ", 1)[1].split("\n", 1)[0].split("; "))
+        law = {slot: value.rsplit(".", 1)[1].removesuffix("_contact") for slot, value in slots.items()}
+        logger.info("compiling the contact loop for particles %s + %s, walls %s + %s: once for these laws, "
+                    "15-20 s on a 2-core machine (the machine code is kept in %s)", law["pair_normal_law"],
+                    law["pair_tangential_law"], law["wall_normal_law"], law["wall_tangential_law"], path.parent)
     try:
         current = path.read_text(encoding="utf-8") if path.exists() else None
     except OSError:
