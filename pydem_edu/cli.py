@@ -115,6 +115,10 @@ def _print_metrics(name: str, metrics: dict) -> None:
     for key, value in (metrics.get("ours") or {}).items():
         text = "-" if value is None else f"{value:.4g}"
         print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:.4g})" if key in paper else ""))
+    if metrics.get("runout_limited_by_end_stop"):
+        from pydem_edu.runs.avalanche import END_STOP_WARNING
+
+        print(f"  warning: {END_STOP_WARNING.format(count=metrics['particles_at_end_stop'])}")
 
 
 def _laws(args: argparse.Namespace) -> int:

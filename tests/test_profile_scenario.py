@@ -264,11 +264,32 @@ def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypat
     np.testing.assert_allclose(origin, [5.0, 55.0], atol=1e-12)  # the left end of the box's bottom
     assert 0.0 < ours["L"] < 400.0 and ours["N_c"] > 10
     assert ours["X_front"] > 80.0  # on the plain, whose height is 0
+    assert metrics["particles_at_end_stop"] == 0 and metrics["runout_limited_by_end_stop"] is False
     assert ours["F"] == pytest.approx(math.degrees(math.atan2(55.0, ours["L"])), rel=1e-12)
     for name in ("timeseries.csv", "profile.csv", "final_state.npz", "avalanche.png", "timeseries.png"):
         assert (out / name).exists(), name
     header = (out / "timeseries.csv").read_text().splitlines()[0]
     assert "window_particles" in header
+
+
+def test_a_deposit_against_the_end_of_the_domain_is_flagged(tmp_path, capsys):
+    """The same slope with its plain cut to 30 m: the grains pile against the end stop, which L then
+    measures; metrics.json, the console and the snapshots' title say so."""
+    from pydem_edu import cli
+
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(
+        '[scenario]\nkind = "profile"\nname = "short"\nparticle_type = "A"\nparticle_scale = 4.0\nporosity = 0.24\n'
+        "profile = [[0.0, 60.0], [60.0, 0.0, 20.0], [90.0, 0.0]]\n"
+        "release_box = [5.0, 40.0, 58.0]\nmax_duration = 12.0\nflow_time = 3.0\nframe_interval = 2.0\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    assert cli.main(["run", str(scenario), "--out", str(out), "--no-animation", "--no-vtk"]) in (0, None)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["runout_limited_by_end_stop"] is True and metrics["particles_at_end_stop"] >= 1
+    printed = capsys.readouterr()
+    assert "rest against the end stop, the domain's edge: L is limited by the domain" in printed.out
+    assert "warning:" in printed.err
 
 
 def test_segments_only_profiles_use_segments():

@@ -64,6 +64,8 @@ from pydem_edu.runs.failure import FAILURE_FILE, keep_partial_record
 from pydem_edu.runs.outputs import AnimationView, log_line, machine, write_run_outputs
 from pydem_edu.runs.rest import DepositAtRest
 from pydem_edu.scenarios.avalanche import AvalancheParameters, PreparedAvalanche, pack, prepare
+from pydem_edu.simulation import Simulation
+from pydem_edu.walls import Segment
 
 #: the metrics compared with Table 2, in the order of the table
 TABLE2_QUANTITIES = ("L", "F", "G", "sigma", "Lf", "Tf", "t_s", "zeta", "N_d", "V_m", "N_c")
@@ -208,6 +210,8 @@ def run_avalanche(
     snapshot = flow_observer.action
     metrics = _metrics(prepared, run, snapshot, series_observer.row.mean_diameter, initial_centre, wall_prepare)
     metrics["wall_time_s"]["total"] = wallclock.perf_counter() - started
+    if progress and metrics["runout_limited_by_end_stop"]:
+        log_line(f"{scenario.name}: warning: {END_STOP_WARNING.format(count=metrics['particles_at_end_stop'])}")
     _write_outputs(prepared, run, snapshot, metrics, out, vtk=vtk, animation=animation, figures=figures)
     checkpoint_file.unlink(missing_ok=True)
     (out / FAILURE_FILE).unlink(missing_ok=True)  # of an earlier attempt
@@ -226,6 +230,7 @@ def _metrics(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapsho
                               thickness_mask=touching)
     ours = {**deposit.as_dict(), **(snapshot.flow or {}), "N_c": len(view)}
     airborne = int(np.sum(~touching))
+    at_end_stop = particles_at_end_stop(sim, scenario.end_stop())
     paper = scenario.paper_results()
     ledger = sim.energy.as_dict()
     dissipated = max(sim.energy.dissipated, 1e-300)
@@ -240,6 +245,8 @@ def _metrics(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapsho
         "simulated_time_after_release_s": run.time,
         "max_overlap_fraction_seen": max(run.series["max_overlap_fraction"]),
         "particles_without_contact_at_end": airborne,
+        "particles_at_end_stop": at_end_stop,
+        "runout_limited_by_end_stop": at_end_stop > 0,
         "settle_time_s": prepared.settle_time,
         "dt_s": sim.dt,
         "steps": sim.step_count,
@@ -256,6 +263,22 @@ def _metrics(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapsho
     }
 
 
+#: said on the console and in the snapshots' title when particles rest against the end stop
+END_STOP_WARNING = ("{count} particle(s) rest against the end stop, the domain's edge: L is limited by the domain, "
+                    "not the flow's (lengthen the flat or the profile)")
+
+
+def particles_at_end_stop(sim: Simulation, end_stop: Segment) -> int:
+    """How many particles touch the end stop (the vertical wall that closes the domain beyond the
+    run-out, ``end_stop()`` of the site) at the end: if any do, the deposit was stopped by the edge
+    of the domain, not by the ground, and its L (and X_front) is the domain's, not the flow's."""
+    rows = [k for k, wall in enumerate(sim.walls) if isinstance(wall, Segment)
+            and np.array_equal(wall.start, end_stop.start) and np.array_equal(wall.end, end_stop.end)]
+    contacts = sim.contacts
+    touching = np.isin(contacts.wall, rows) & (contacts.wall >= 0)
+    return int(np.unique(sim.bodies.group[contacts.body_a[touching]]).size) if rows else 0
+
+
 def _write_outputs(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapshot, metrics: dict, out: Path, *,
                    vtk: bool, animation: bool, figures: bool) -> None:
     sim, scenario = prepared.sim, prepared.scenario
@@ -265,6 +288,8 @@ def _write_outputs(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowS
                         "particles": profile["count"]}}
     title = (f"{scenario.name}: type {scenario.particle_type}, phi_m = {scenario.phi_m:g}, delta = {scenario.delta:g} deg, "
              f"CRd = {scenario.CRd:g}, CRs = {scenario.CRs:g}")
+    if metrics["runout_limited_by_end_stop"]:
+        title += f"\n{END_STOP_WARNING.format(count=metrics['particles_at_end_stop'])}"
 
     def snapshots():
         from pydem_edu.plot.section3 import avalanche_snapshots
