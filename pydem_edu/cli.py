@@ -112,9 +112,17 @@ def _print_metrics(name: str, metrics: dict) -> None:
     wall = (metrics.get("wall_time_s") or {}).get("total")
     print(f"{name}: {metrics.get('stop_reason', 'done')}" + (f" ({wall:.0f} s wall)" if wall is not None else ""))
     paper = metrics.get("paper") or {}
+    units = metrics.get("units") or {}
     for key, value in (metrics.get("ours") or {}).items():
-        text = "-" if value is None else f"{value:.4g}"
-        print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:.4g})" if key in paper else ""))
+        unit = units.get(key, "")
+        unit = "" if unit in ("", "1") else f" {unit}"
+        text = "-" if value is None else f"{value:.4g}{unit}"
+        paper_unit = unit if units.get(key) not in ("particles",) else ""  # the paper's count may be of discs
+        print(f"  {key:>22} = {text}" + (f"   (paper {paper[key]:.4g}{paper_unit})" if key in paper else ""))
+    if paper and (metrics.get("scenario") or {}).get("particle_scale", 1.0) != 1.0:
+        scale = metrics["scenario"]["particle_scale"]
+        print(f"  (particles {scale:g} times the paper's size: a coarse version, not expected to match the paper's "
+              "column values, which are for its own particle size)")
     if metrics.get("runout_limited_by_end_stop"):
         from pydem_edu.runs.avalanche import END_STOP_WARNING
 

@@ -28,3 +28,22 @@ def test_demo_quick_writes_figure_metrics_and_series(tmp_path):
 def test_help(argv):
     run = subprocess.run([sys.executable, "-m", "pydem_edu.cli", *argv], capture_output=True, text=True)
     assert run.returncode == 0 and "usage" in run.stdout
+
+
+def test_the_console_gives_each_metric_its_unit_and_says_when_the_paper_is_not_expected(capsys):
+    """A run's metrics on the console carry metrics.json's units; a coarse version (particle_scale != 1)
+    beside the paper's Table 2 says that its columns are not expected to match."""
+    from pydem_edu.cli import _print_metrics
+
+    metrics = {"stop_reason": "at rest", "wall_time_s": {"total": 30.0}, "scenario": {"particle_scale": 3.0},
+               "ours": {"L": 1098.2, "zeta": 0.58, "N_d": 95, "V_m": 3.2}, "paper": {"L": 842.4, "zeta": 2.4,
+                                                                                    "N_d": 168, "V_m": 47.5},
+               "units": {"L": "m", "zeta": "1", "N_d": "particles", "V_m": "m/s"}}
+    _print_metrics("model3", metrics)
+    out = capsys.readouterr().out
+    assert "L = 1098 m   (paper 842.4 m)" in out and "V_m = 3.2 m/s   (paper 47.5 m/s)" in out
+    assert "zeta = 0.58   (paper 2.4)" in out and "N_d = 95 particles   (paper 168)" in out
+    assert "3 times the paper's size: a coarse version, not expected to match" in out
+    metrics["scenario"]["particle_scale"] = 1.0
+    _print_metrics("model3", metrics)
+    assert "coarse version" not in capsys.readouterr().out

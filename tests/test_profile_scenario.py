@@ -265,6 +265,9 @@ def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypat
     assert 0.0 < ours["L"] < 400.0 and ours["N_c"] > 10
     assert ours["X_front"] > 80.0  # on the plain, whose height is 0
     assert metrics["particles_at_end_stop"] == 0 and metrics["runout_limited_by_end_stop"] is False
+    assert metrics["units"] == {"L": "m", "F": "deg", "G": "deg", "sigma": "m", "Lf": "m", "Tf": "m", "t_s": "s",
+                                "zeta": "1", "N_d": "particles", "V_m": "m/s", "N_c": "particles", "X_front": "m",
+                                "X_rear": "m"}
     assert ours["F"] == pytest.approx(math.degrees(math.atan2(55.0, ours["L"])), rel=1e-12)
     for name in ("timeseries.csv", "profile.csv", "final_state.npz", "avalanche.png", "timeseries.png"):
         assert (out / name).exists(), name

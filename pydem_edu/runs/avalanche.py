@@ -69,6 +69,10 @@ from pydem_edu.walls import Segment
 
 #: the metrics compared with Table 2, in the order of the table
 TABLE2_QUANTITIES = ("L", "F", "G", "sigma", "Lf", "Tf", "t_s", "zeta", "N_d", "V_m", "N_c")
+#: the unit of each of metrics.json's "ours" (Table 2's columns and the deposit's ends): "1" for a
+#: number without one (zeta: contacts per particle), "particles" for a count
+UNITS = {"L": "m", "F": "deg", "G": "deg", "sigma": "m", "Lf": "m", "Tf": "m", "t_s": "s", "zeta": "1",
+         "N_d": "particles", "V_m": "m/s", "N_c": "particles", "X_front": "m", "X_rear": "m"}
 
 
 class AvalancheRow:
@@ -237,6 +241,7 @@ def _metrics(prepared: PreparedAvalanche, run: SampledRun, snapshot: FlowSnapsho
     return {
         "scenario": asdict(scenario),
         "ours": {k: ours.get(k) for k in TABLE2_QUANTITIES} | {"X_front": deposit.X_front, "X_rear": deposit.X_rear},
+        "units": {key: UNITS[key] for key in (*TABLE2_QUANTITIES, "X_front", "X_rear")},
         "paper": paper,
         "difference": ({k: (ours[k] - paper[k]) for k in TABLE2_QUANTITIES if k in paper and ours.get(k) is not None}
                        if paper else None),
