@@ -29,6 +29,7 @@ import argparse
 import math
 import os
 import sys
+import textwrap
 from pathlib import Path
 
 from pydem_edu.errors import InputError, OutputError, PydemError, SimulationError, UnknownNameError
@@ -280,9 +281,74 @@ def _table2_ensemble(args: argparse.Namespace) -> int:
     return 0
 
 
+#: what ``pydem-edu --help`` says (the module docstring is for readers of the code)
+DESCRIPTION = ("Discrete element runs of Banton et al. (2009): the section 3 avalanches (Table 2), the section 4 "
+               "chutes and heaps, your own slopes, contact laws and parameter sweeps, each beside the paper.")
+EPILOG = """examples:
+  pydem-edu run model3 --quick --out avalanche     the main job: a quick avalanche to rest, with its figures
+  pydem-edu scenario model3 > mine.toml            a preset as a file to edit, then: pydem-edu run mine.toml --out mine
+  pydem-edu COMMAND --help                         what a command does, its options and an example
+
+A mistake in the input is one line on stderr, exit status 2; a run that fails, exit 1; Ctrl-C 130, SIGTERM 143."""
+
+#: each command's description (its --help) and an example; the one-line help of the command list is beside it
+COMMAND_HELP = {
+    "laws": ("The registered contact laws (built-in, from installed packages, from --law-file): each one's kind, "
+             "parameters with their defaults, history fields, and whether it runs in the compiled engine.",
+             "pydem-edu laws --law-file my_law.py"),
+    "run": ("Run one scenario to its end and write its outputs (figures, animation, VTK frames, metrics.json beside "
+            "the paper). SCENARIO is a preset or a .toml file; --quick takes the kind's reduced version (an "
+            "avalanche: particles three times the paper's size; a chute or a heap: fewer particles).",
+            "pydem-edu run model3 --quick --out avalanche\n  pydem-edu run mine.toml --out mine --law-file my_law.py"),
+    "scenario": ("Print a preset (or normalise a scenario file) as a complete TOML scenario file, every key with its "
+                 "unit: the way to start a scenario of your own.",
+                 "pydem-edu scenario model3 --quick > mine.toml"),
+    "table2": ("Run Table 2's models (all 16 by default) and write table2.md, table2.csv and figure7.png beside "
+               "the paper's values.",
+               "pydem-edu table2 --quick --models 1,3,13 --out table2"),
+    "repose": ("The angle of repose of a laboratory material (section 4.2) over a few random packings, or, with "
+               "--calibrate, the interparticle friction phi_m that gives a measured angle.",
+               "pydem-edu repose --material glass --quick --out repose-glass"),
+    "repose-fit": ("Does one heap procedure calibrate both materials? Fits a quantity of the repose tables against "
+                   "the two materials' angles and predicts each from the other.",
+                   "pydem-edu repose-fit glass/report.csv vestolen/report.csv --x pour_damping"),
+    "section4": ("Run the repose tests and the chute experiments 87, 97 and 117, and write section4.md and "
+                 "section4.csv beside the paper.",
+                 "pydem-edu section4 --quick --out section4"),
+    "sweep": ("Run a parameter study: a sweep file names a base scenario ([sweep] base = a preset or a file) and "
+              "the values to vary ([grid]: every combination; [zip]: side by side; [[runs]]: one run each). Runs "
+              "already done are kept; locally on --workers processes, or on a Dask cluster. docs/sweeps.md has "
+              "the format.",
+              "pydem-edu sweep study.toml --workers 2"),
+    "sweep-report": ("Tables (report.csv, report.md) and plots of a sweep's metrics against its parameters.",
+                     "pydem-edu sweep-report study --x phi_m --metrics L,G"),
+    "table2-ensemble": ("Table 2 as the mean and spread over a sweep's packing seeds (e.g. the sweep "
+                        "docs/results/table2_ensemble.toml), beside the paper.",
+                        "pydem-edu table2-ensemble ensemble --out ensemble-report"),
+    "demo": ("A small clump avalanche run to rest and drawn: a first look, a few seconds with --quick.",
+             "pydem-edu demo --quick"),
+    "bench": ("Throughput of the benchmark's column collapse (particle-steps per second), optionally beside "
+              "LAMMPS on the same problem; docs/performance.md has the figures.",
+              "pydem-edu bench --sizes 60 --kernel compiled --lammps"),
+}
+
+
+def _describe_commands(commands: argparse._SubParsersAction) -> None:
+    """Give every command its description and example (:data:`COMMAND_HELP`)."""
+    for name, command in commands.choices.items():
+        description, example = COMMAND_HELP[name]
+        command.description = textwrap.fill(description, 100)
+        command.epilog = f"example:\n  {example}"
+        command.formatter_class = argparse.RawDescriptionHelpFormatter
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pydem-edu", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True)
+    from pydem_edu import __version__
+
+    parser = argparse.ArgumentParser(prog="pydem-edu", description=textwrap.fill(DESCRIPTION, 100), epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"pydem-edu {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     from pydem_edu.scenarios.kinds import scenario_kinds
 
@@ -323,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     table2.add_argument("--workers", type=int, default=None, help="parallel processes (default: the number of cores)")
     table2.add_argument("--runs-dir", default=None, help="where each model's run goes (default: OUT/runs)")
     table2.add_argument("--cache", default=None, help="REDF packing cache (default: RUNS_DIR/packings)")
-    table2.add_argument("--overwrite", action="store_true")
+    table2.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
     table2.add_argument("--reuse", action="store_true", help="keep the models already finished in RUNS_DIR, run the rest")
     table2.set_defaults(handler=_table2)
 
@@ -352,7 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
                              f"(default {defaults.pour_procedure})")
     repose.add_argument("--quick", action="store_true", help=f"a smaller heap ({QUICK['count']} particles)")
     repose.add_argument("--out", default="repose", help="output directory (default: ./repose)")
-    repose.add_argument("--overwrite", action="store_true")
+    repose.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
     repose.set_defaults(handler=_repose)
 
     fit = commands.add_parser("repose-fit", help="does one heap procedure calibrate both materials? fit a quantity on "
@@ -374,18 +440,18 @@ def build_parser() -> argparse.ArgumentParser:
     fit.set_defaults(handler=_repose_fit)
 
     section4 = commands.add_parser("section4", help="run the repose tests and chutes 87, 97, 117; write section4.md/.csv")
-    section4.add_argument("--out", required=True)
+    section4.add_argument("--out", required=True, help="directory for section4.md, section4.csv and the figures")
     section4.add_argument("--quick", action="store_true", help="fewer, larger particles")
     section4.add_argument("--workers", type=int, default=None, help="parallel processes (default: the number of cores)")
     section4.add_argument("--seeds", type=int, default=3, help="random packings per repose test (default 3)")
     section4.add_argument("--runs-dir", default=None, help="where each chute run goes (default: OUT/runs)")
-    section4.add_argument("--overwrite", action="store_true")
+    section4.add_argument("--overwrite", action="store_true", help="replace the files of an existing output directory")
     section4.add_argument("--rerender", action="store_true",
                           help="run nothing: rewrite the tables and figures of OUT from its section4.json")
     section4.set_defaults(handler=_section4)
 
     sweep = commands.add_parser("sweep", parents=[law_files],
-                                help="run a parameter study (a sweep file; see pydem_edu/sweeps/spec.py)")
+                                help="run a parameter study (a sweep file: docs/sweeps.md)")
     sweep.add_argument("file", help="the sweep file (.toml)")
     sweep.add_argument("--out", default=None, help="sweep directory (default: the file's name without .toml)")
     sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
@@ -416,10 +482,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = commands.add_parser("bench", help="throughput of the column collapse (optionally beside LAMMPS)")
     bench.add_argument("--sizes", default="30,60,120", help="column sides, comma-separated (N = side^2)")
-    bench.add_argument("--steps", type=int, default=20000)
+    bench.add_argument("--steps", type=int, default=20000, help="time steps of each timed run (default 20000)")
     bench.add_argument("--kernel", default="auto",
                        help="contact kernel(s), comma-separated: auto, numpy, compiled (default auto)")
-    bench.add_argument("--repeats", type=int, default=3)
+    bench.add_argument("--repeats", type=int, default=3, help="runs of each size and kernel; the median is "
+                       "reported (default 3)")
     bench.add_argument("--lammps", action="store_true", help="also run LAMMPS on the same problem (see --lammps-script)")
     bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")
     bench.add_argument("--threads", type=int, default=1, help="Numba threads of our runs (the compiled contact "
@@ -428,6 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "the engine's default, what a user who sets nothing gets")
     bench.add_argument("--track-energy", action="store_true", help="keep the energy ledger during the run")
     bench.set_defaults(handler=_bench)
+    _describe_commands(commands)
     return parser
 
 

@@ -47,3 +47,25 @@ def test_the_console_gives_each_metric_its_unit_and_says_when_the_paper_is_not_e
     metrics["scenario"]["particle_scale"] = 1.0
     _print_metrics("model3", metrics)
     assert "coarse version" not in capsys.readouterr().out
+
+
+def test_every_command_has_a_description_an_example_that_parses_and_help_for_each_option(capsys):
+    import argparse
+    import shlex
+
+    from pydem_edu.cli import build_parser
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, command in commands.choices.items():
+        assert command.description and len(command.description) > 40, name
+        assert command.epilog.startswith("example:\n  pydem-edu "), name
+        for line in command.epilog.splitlines()[1:]:  # each example is a valid command line for this parser
+            words = shlex.split(line.strip().split(" > ")[0])  # without a shell redirection
+            assert words[0] == "pydem-edu" and words[1] == name, line
+            parser.parse_args(words[1:])
+        for action in command._actions:
+            assert action.help or isinstance(action, argparse._HelpAction), (name, action.option_strings or action.dest)
+    with pytest.raises(SystemExit) as stop:
+        parser.parse_args(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.startswith("pydem-edu ")
