@@ -198,7 +198,7 @@ def drive(run: SampledRun, observers: Sequence[Observer], stop_rules: Sequence[S
     """
     sim = run.sim
     total_steps = round(run.max_duration / sim.dt)
-    bar = ProgressBar(sim, total_steps) if progress else None
+    bar = ProgressBar(sim, total_steps, limit=bool(stop_rules)) if progress else None
     started = wallclock.perf_counter()
     try:
         with DeferredInterrupts() as interrupts:

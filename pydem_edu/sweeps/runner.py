@@ -103,6 +103,7 @@ class _Progress:
         self.total, self.concurrency, self.enabled = total, max(1, concurrency), enabled
         self.started = wallclock.perf_counter()
         self.finished_walls: list[float] = []
+        self.last_counts: tuple[int, int, int] | None = None
 
     def show(self, counts: dict[str, int], running: int) -> None:
         if not self.enabled:
@@ -117,8 +118,12 @@ class _Progress:
             mean = sum(self.finished_walls) / len(self.finished_walls)
             seconds = mean * left / self.concurrency
             eta = f"  ETA {int(seconds // 60)}m{int(seconds % 60):02d}s"
-        sys.stderr.write(f"\r[{'#' * filled}{' ' * (width - filled)}] {done}/{self.total} done, {running} running, "
-                         f"{failed} failed{eta}   ")
+        text = f"[{'#' * filled}{' ' * (width - filled)}] {done}/{self.total} done, {running} running, {failed} failed{eta}"
+        if sys.stderr.isatty():  # redrawn in place on a terminal
+            sys.stderr.write(f"\r{text}   ")
+        elif (done, failed, running) != self.last_counts:  # a log file: a line when something changed
+            sys.stderr.write(text + "\n")
+        self.last_counts = (done, failed, running)
         sys.stderr.flush()
 
     def note(self, text: str) -> None:
