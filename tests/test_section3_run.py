@@ -28,7 +28,7 @@ def tiny_run(tiny_avalanche_run):
 
 def test_every_output_is_written(tiny_run) -> None:
     for name in ("metrics.json", "timeseries.csv", "profile.csv", "final_state.npz", "avalanche.png",
-                 "timeseries.png", "vtk/frames.vtu.series"):
+                 "timeseries.png", "vtk/frames.vtu.series", "vtk/walls.vtu", "vtk/contacts_final.vtu"):
         assert (tiny_run / name).exists(), name
     assert (tiny_run / "animation.gif").exists() or (tiny_run / "animation.mp4").exists()
     assert not any(p.name.endswith(".tmp") for p in tiny_run.rglob("*"))

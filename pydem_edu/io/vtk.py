@@ -6,6 +6,14 @@ Each point is a disc centre with point data ``radius`` [m], ``velocity`` [m/s] (
 ``frames.vtu.series``, apply *Glyph* (sphere, scale by ``radius``, factor 2) and colour by
 ``speed``.
 
+Beside the series, two files of the run's end: ``walls.vtu``, the walls (the bed, a profile, the end
+stop) as polylines with cell data ``wall`` (the wall's row); and ``contacts_final.vtu``, the contact
+network of the last step, the *force chains*: one line per contact, from disc a's centre to disc b's
+(or, for a wall contact, to the contact point), with cell data ``normal_force`` and
+``shear_force`` [N per m of thickness], ``force`` (their norm) and ``wall_contact`` (1 for a disc
+and a wall).  In ParaView: open both beside the series; colour the contacts by ``force``, and
+*Tube* (radius by ``force``) draws the chains as thick as they carry.
+
 Points and fields are stored in float64, as given: the section 3 and 4 runs pass frames they kept
 in float32 (their ``_frame``), so their centres carry float32's rounding (a relative 2^-24) and
 their velocities are each disc centre's v + omega x (centre - body centre) from the simulation's
@@ -61,3 +69,39 @@ def write_vtk_series(directory: str | Path, times: Sequence[float], centres: Seq
     with atomic_output(index) as temporary:
         temporary.write_text(json.dumps({"file-series-version": "1.0", "files": entries}, indent=1))
     return index
+
+
+def write_vtk_walls(path: str | Path, walls: Sequence) -> None:
+    """The walls as VTK polylines (each :meth:`~pydem_edu.walls.Wall.sample` of its points), cell data ``wall``."""
+    points, cells = [], []
+    for wall in walls:
+        sample = np.asarray(wall.sample(), dtype=float)
+        start = sum(len(c) for c in cells)
+        points.append(sample)
+        cells.append(np.arange(start, start + len(sample)))
+    xy = np.vstack(points) if points else np.zeros((0, 2))
+    mesh = meshio.Mesh(np.column_stack([xy, np.zeros(len(xy))]),
+                       [("line", np.array([[c[k], c[k + 1]] for c in cells for k in range(len(c) - 1)],
+                                          dtype=np.int64).reshape(-1, 2))],
+                       cell_data={"wall": [np.array([w for w, c in enumerate(cells) for _ in range(len(c) - 1)],
+                                                    dtype=np.int64)]})
+    with atomic_output(path) as temporary:
+        meshio.write(str(temporary), mesh, file_format="vtu")
+
+
+def write_vtk_contacts(path: str | Path, contacts, disc_centres: np.ndarray) -> None:
+    """The contacts in force (a :class:`~pydem_edu.stages.contacts_in_force.ContactArrays`) as VTK lines:
+    disc a's centre to disc b's, or to the contact point for a wall; cell data as in the module docstring."""
+    centres = np.asarray(disc_centres, dtype=float)
+    n = len(contacts)
+    wall = np.asarray(contacts.wall) >= 0
+    far = np.where(wall[:, None], np.asarray(contacts.point, dtype=float), centres[np.maximum(contacts.disc_b, 0)])
+    xy = np.vstack([centres[contacts.disc_a], far]) if n else np.zeros((0, 2))
+    normal = np.asarray(contacts.normal_force, dtype=float)
+    shear = np.asarray(contacts.shear_force, dtype=float)
+    mesh = meshio.Mesh(np.column_stack([xy, np.zeros(len(xy))]),
+                       [("line", np.column_stack([np.arange(n), n + np.arange(n)]).astype(np.int64))],
+                       cell_data={"normal_force": [normal], "shear_force": [shear], "force": [np.hypot(normal, shear)],
+                                  "wall_contact": [wall.astype(np.int64)]})
+    with atomic_output(path) as temporary:
+        meshio.write(str(temporary), mesh, file_format="vtu")

@@ -77,11 +77,14 @@ def particle_index(sim: Simulation) -> np.ndarray:
 
 
 def write_vtk_frames(out: Path, sim: Simulation, frames: dict[str, list]) -> None:
-    """The frames as a ParaView series in ``out/vtk`` (:mod:`pydem_edu.io.vtk`)."""
-    from pydem_edu.io.vtk import write_vtk_series
+    """The frames as a ParaView series in ``out/vtk``, with the walls and the last step's contact
+    network beside them (:mod:`pydem_edu.io.vtk`)."""
+    from pydem_edu.io.vtk import write_vtk_contacts, write_vtk_series, write_vtk_walls
 
     write_vtk_series(out / "vtk", frames["time"], frames["centres"], sim.discs.radius, frames["velocities"],
                      particle_index(sim))
+    write_vtk_walls(out / "vtk" / "walls.vtu", sim.walls)
+    write_vtk_contacts(out / "vtk" / "contacts_final.vtu", sim.contacts, sim.disc_positions)
 
 
 @dataclass(frozen=True)
