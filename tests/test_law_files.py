@@ -173,12 +173,13 @@ def test_a_kernel_about_to_be_compiled_is_announced_and_one_in_the_cache_is_not(
     monkeypatch.setenv("PYDEM_EDU_KERNEL_DIR", str(tmp_path / "kernels"))
     functions = (*kernel_cache.model_functions(ContactModel(user_law(CR=0.3), Coulomb())),) * 2
     with caplog.at_level(logging.INFO, logger="pydem_edu"):
-        kernel_cache._load(*kernel_cache.kernel_source(functions))  # imported, not compiled (Numba compiles lazily)
+        kernel_cache._load(*kernel_cache.kernel_source(functions), kernel_cache.describe(functions))  # imported,
+        # not compiled (Numba compiles lazily)
     assert f"compiling the contact loop for particles {name} + coulomb, walls {name} + coulomb" in caplog.text
     cached, text = kernel_cache.kernel_source(functions, parallel=True)
     (tmp_path / "kernels" / "__pycache__").mkdir(exist_ok=True)
     (tmp_path / "kernels" / "__pycache__" / f"{cached}.leapfrog_steps-400.py311.nbi").write_bytes(b"")
     caplog.clear()
     with caplog.at_level(logging.INFO, logger="pydem_edu"):
-        kernel_cache._load(cached, text)
+        kernel_cache._load(cached, text, kernel_cache.describe(functions))
     assert "compiling" not in caplog.text

@@ -7,6 +7,7 @@ import json
 import math
 import shutil
 from dataclasses import fields
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -244,19 +245,25 @@ def test_fahrboeschung_uses_the_drop_to_the_ground_under_the_front():
     assert metrics.F == pytest.approx(math.degrees(math.atan2(300.0, 500.0)))
 
 
-def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypatch):
-    """A small slope of one's own, end to end: the same files and metrics as a Table 2 run."""
+def _run_small_profile(folder: Path, name: str, plain_end: float, max_duration: float) -> tuple[Path, Path, dict]:
+    """A small slope of type A grains (60 m high, a 20 m fillet, a plain to x = ``plain_end``) run through
+    the CLI: (scenario file, output folder, metrics.json)."""
     from pydem_edu import cli
 
-    scenario = tmp_path / "small.toml"
+    scenario = folder / f"{name}.toml"
     scenario.write_text(
-        '[scenario]\nkind = "profile"\nname = "small"\nparticle_type = "A"\nparticle_scale = 4.0\nporosity = 0.24\n'
-        "profile = [[0.0, 60.0], [60.0, 0.0, 20.0], [400.0, 0.0]]\n"
-        "release_box = [5.0, 40.0, 58.0]\nmax_duration = 20.0\nflow_time = 3.0\nframe_interval = 2.0\n")
-    out = tmp_path / "out"
+        f'[scenario]\nkind = "profile"\nname = "{name}"\nparticle_type = "A"\nparticle_scale = 4.0\nporosity = 0.24\n'
+        f"profile = [[0.0, 60.0], [60.0, 0.0, 20.0], [{plain_end!r}, 0.0]]\n"
+        f"release_box = [5.0, 40.0, 58.0]\nmax_duration = {max_duration!r}\nflow_time = 3.0\nframe_interval = 2.0\n")
+    out = folder / "out"
     out.mkdir()
     assert cli.main(["run", str(scenario), "--out", str(out), "--no-animation", "--no-vtk"]) in (0, None)
-    metrics = json.loads((out / "metrics.json").read_text())
+    return scenario, out, json.loads((out / "metrics.json").read_text())
+
+
+def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypatch):
+    """A small slope of one's own, end to end: the same files and metrics as a Table 2 run."""
+    scenario, out, metrics = _run_small_profile(tmp_path, "small", 400.0, 20.0)
     assert metrics["scenario"]["profile"] == [[0.0, 60.0], [60.0, 0.0, 20.0], [400.0, 0.0]]
     assert metrics["paper"] is None
     ours = metrics["ours"]
@@ -278,17 +285,7 @@ def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypat
 def test_a_deposit_against_the_end_of_the_domain_is_flagged(tmp_path, capsys):
     """The same slope with its plain cut to 30 m: the grains pile against the end stop, which L then
     measures; metrics.json, the console and the snapshots' title say so."""
-    from pydem_edu import cli
-
-    scenario = tmp_path / "short.toml"
-    scenario.write_text(
-        '[scenario]\nkind = "profile"\nname = "short"\nparticle_type = "A"\nparticle_scale = 4.0\nporosity = 0.24\n'
-        "profile = [[0.0, 60.0], [60.0, 0.0, 20.0], [90.0, 0.0]]\n"
-        "release_box = [5.0, 40.0, 58.0]\nmax_duration = 12.0\nflow_time = 3.0\nframe_interval = 2.0\n")
-    out = tmp_path / "out"
-    out.mkdir()
-    assert cli.main(["run", str(scenario), "--out", str(out), "--no-animation", "--no-vtk"]) in (0, None)
-    metrics = json.loads((out / "metrics.json").read_text())
+    _, _, metrics = _run_small_profile(tmp_path, "short", 90.0, 12.0)
     assert metrics["runout_limited_by_end_stop"] is True and metrics["particles_at_end_stop"] >= 1
     printed = capsys.readouterr()
     assert "rest against the end stop, the domain's edge: L is limited by the domain" in printed.out

@@ -186,7 +186,7 @@ def _module_for(functions: tuple[LawFunction, ...], parallel: bool) -> types.Mod
         with _lock:
             module = _modules.get(key)
             if module is None:
-                module = _modules[key] = _load(*kernel_source(functions, parallel))
+                module = _modules[key] = _load(*kernel_source(functions, parallel), describe(functions))
     return module
 
 
@@ -292,18 +292,22 @@ def kernel_directory() -> Path:
                      "set PYDEM_EDU_KERNEL_DIR to a writable folder, or run with kernel='numpy'")
 
 
-def _load(name: str, text: str) -> types.ModuleType:
+def describe(functions: tuple[LawFunction, ...]) -> str:
+    """The four laws of a kernel for a message: "particles hysteretic_cr + coulomb, walls ... + ..."."""
+    names = [f.function.__name__.removesuffix("_contact") for f in functions]
+    return f"particles {names[0]} + {names[1]}, walls {names[2]} + {names[3]}"
+
+
+def _load(name: str, text: str, laws: str) -> types.ModuleType:
     """Write the kernel module (atomically, unless the same text is there) and import it; say, on the
-    ``pydem_edu`` logger (INFO: the command line prints it), when its loop will be compiled."""
+    ``pydem_edu`` logger (INFO: the command line prints it), when its loop will be compiled (``laws``:
+    :func:`describe`)."""
     if name in sys.modules:
         return sys.modules[name]
     path = kernel_directory() / f"{name}.py"
     if not _has_machine_code(path, name):
-        slots = dict(entry.split(" = ") for entry in text.split("Laws: ", 1)[1].split("\n", 1)[0].split("; "))
-        law = {slot: value.rsplit(".", 1)[1].removesuffix("_contact") for slot, value in slots.items()}
-        logger.info("compiling the contact loop for particles %s + %s, walls %s + %s: once for these laws, "
-                    "15-20 s on a 2-core machine (the machine code is kept in %s)", law["pair_normal_law"],
-                    law["pair_tangential_law"], law["wall_normal_law"], law["wall_tangential_law"], path.parent)
+        logger.info("compiling the contact loop for %s: once for these laws, 15-20 s on a 2-core machine (the "
+                    "machine code is kept in %s)", laws, path.parent)
     try:
         current = path.read_text(encoding="utf-8") if path.exists() else None
     except OSError:

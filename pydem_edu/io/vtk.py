@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from itertools import pairwise
 from pathlib import Path
 
 import meshio
@@ -73,18 +74,13 @@ def write_vtk_series(directory: str | Path, times: Sequence[float], centres: Seq
 
 def write_vtk_walls(path: str | Path, walls: Sequence) -> None:
     """The walls as VTK polylines (each :meth:`~pydem_edu.walls.Wall.sample` of its points), cell data ``wall``."""
-    points, cells = [], []
-    for wall in walls:
-        sample = np.asarray(wall.sample(), dtype=float)
-        start = sum(len(c) for c in cells)
-        points.append(sample)
-        cells.append(np.arange(start, start + len(sample)))
-    xy = np.vstack(points) if points else np.zeros((0, 2))
+    samples = [np.asarray(wall.sample(), dtype=float) for wall in walls]
+    starts = np.cumsum([0, *(len(sample) for sample in samples)])
+    lines = [np.column_stack([np.arange(a, b - 1), np.arange(a + 1, b)]) for a, b in pairwise(starts)]
+    xy = np.vstack(samples) if samples else np.zeros((0, 2))
     mesh = meshio.Mesh(np.column_stack([xy, np.zeros(len(xy))]),
-                       [("line", np.array([[c[k], c[k + 1]] for c in cells for k in range(len(c) - 1)],
-                                          dtype=np.int64).reshape(-1, 2))],
-                       cell_data={"wall": [np.array([w for w, c in enumerate(cells) for _ in range(len(c) - 1)],
-                                                    dtype=np.int64)]})
+                       [("line", np.vstack(lines).astype(np.int64) if lines else np.zeros((0, 2), dtype=np.int64))],
+                       cell_data={"wall": [np.repeat(np.arange(len(lines)), [len(line) for line in lines])]})
     with atomic_output(path) as temporary:
         meshio.write(str(temporary), mesh, file_format="vtu")
 

@@ -12,6 +12,7 @@ like a built-in.
 from __future__ import annotations
 
 import difflib
+import inspect
 from collections.abc import Mapping
 
 from contact_laws import registry
@@ -48,7 +49,7 @@ def make_normal_law(name: str, rebound: float, parameters: Mapping[str, object],
     try:
         return law.from_rebound(rebound, **parameters)
     except TypeError as error:  # an unknown keyword of the law's constructor
-        accepted = [p for p in law().get_params() if p != rebound_parameter] if _constructible(law) else []
+        accepted = [p for p in inspect.signature(law).parameters if p not in (rebound_parameter, "self")]
         unknown = [p for p in parameters if p not in accepted]
         close = difflib.get_close_matches(unknown[0], accepted, n=1) if unknown else []
         hint = f" Did you mean {close[0]!r}?" if close else ""
@@ -56,14 +57,6 @@ def make_normal_law(name: str, rebound: float, parameters: Mapping[str, object],
                                f"Its parameters: {', '.join(accepted) or 'none'} ({error})") from None
     except InputError as error:
         raise type(error)(f"{name} ({rebound_name} = {rebound!r}): {error}") from None
-
-
-def _constructible(law: type[NormalLaw]) -> bool:
-    try:
-        law()
-    except Exception:
-        return False
-    return True
 
 
 def check_law_parameters(parameters: object) -> dict[str, float | bool]:
