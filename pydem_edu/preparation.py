@@ -26,13 +26,15 @@ if TYPE_CHECKING:
     from pydem_edu.simulation import Simulation
 
 
-def scale_bodies(sim: Simulation, factor: float) -> None:
+def scale_bodies(sim: Simulation, factor: float, scale_time_step: bool = False) -> None:
     """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion).
 
     Disc radii and offsets are multiplied by ``factor``, masses by factor^2 and moments of
     inertia by factor^4 (same density, unit thickness); positions, angles and velocities are
     kept, so contacts overlap more (factor > 1) and push the bodies apart on the next steps.
-    Bond rest overlaps and widths scale with the discs.  The time step is kept, and the scaled
+    Bond rest overlaps and widths scale with the discs.  The time step is kept, or with
+    ``scale_time_step`` multiplied by the ratio of the new stability limit to the old (dt/dt_crit is
+    kept: dt_crit = 2/omega_max grows as sqrt(m/k), by ``factor`` for a uniform scaling), and the scaled
     bodies are checked as the constructor checks them, before anything changes (a refused scaling,
     PreflightError, leaves the simulation as it was): against the new stability limit and the
     self-weight overlap, and, when they shrink (factor < 1), for the steps per contact.  A contact
@@ -44,9 +46,10 @@ def scale_bodies(sim: Simulation, factor: float) -> None:
     b, d = sim.bodies, sim.discs
     report = sim._analyse_timestep(replace(b, mass=b.mass * factor**2, inertia=b.inertia * factor**4, reach=b.reach * factor),
                                    replace(d, radius=d.radius * factor))
-    report.dt = sim.dt
+    dt = sim.dt * report.stability_limit / sim.preflight_report.stability_limit if scale_time_step else sim.dt
+    report.dt = dt
     try:
-        timestep.check(report, sim.dt, sim.max_self_weight_overlap)
+        timestep.check(report, dt, sim.max_self_weight_overlap)
         if factor < 1.0:
             # a Simulation saved before the accuracy check has no min_steps_per_contact: the default
             minimum = getattr(sim, "min_steps_per_contact", timestep.MIN_STEPS_PER_CONTACT)
@@ -63,6 +66,7 @@ def scale_bodies(sim: Simulation, factor: float) -> None:
     sim.bonds.rest_overlap *= factor
     sim.bonds.radius *= factor
     sim.preflight_report = report
+    sim.dt = dt
     largest = float(sim.discs.radius.max())
     walls = sim._wall_arrays
     if any(np.any(kind.array_too_tight(walls, rows, largest) != kind.array_too_tight(walls, rows, largest / factor))

@@ -413,12 +413,13 @@ class Simulation:
         if self.integrator.reevaluates_after_reset:
             self._increment_dt = 0.0
 
-    def scale_bodies(self, factor: float) -> None:
+    def scale_bodies(self, factor: float, scale_time_step: bool = False) -> None:
         """Scale every body about its centre of mass by ``factor`` > 0 (REDF's radius expansion):
-        radii and offsets x factor, masses x factor^2, inertias x factor^4, the time step kept and
-        checked again as at construction, stability, self-weight and (shrinking) the steps per contact,
-        before anything changes (:func:`pydem_edu.preparation.scale_bodies`)."""
-        preparation.scale_bodies(self, factor)
+        radii and offsets x factor, masses x factor^2, inertias x factor^4, the time step kept (or,
+        with ``scale_time_step``, scaled with the stability limit: dt/dt_crit kept) and checked again
+        as at construction, stability, self-weight and (shrinking) the steps per contact, before
+        anything changes (:func:`pydem_edu.preparation.scale_bodies`)."""
+        preparation.scale_bodies(self, factor, scale_time_step)
 
     def set_friction(self, particle_deg: float | None = None, wall_deg: float | None = None) -> None:
         """Override the friction angles [deg], in [0, 90), of every disc (phi_m) and/or every wall

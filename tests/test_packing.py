@@ -106,6 +106,24 @@ def test_scale_bodies_and_set_friction() -> None:
         sim.scale_bodies(-1.0)
 
 
+def test_scale_bodies_can_scale_the_time_step_with_the_stability_limit() -> None:
+    """REDF grows the particles at their own time step: with ``scale_time_step`` dt keeps its fraction
+    of the stability limit (dt_crit grows as sqrt(m/k), i.e. by the factor); without it dt is kept."""
+    from pydem_edu import Disc
+
+    discs = [Disc(0.3, ROCK, position=(0.0, 1.0)), Disc(0.2, ROCK, position=(1.0, 1.0))]
+    kept, scaled = (Simulation(discs, gravity=(0.0, 0.0)) for _ in range(2))
+    dt, limit = kept.dt, kept.preflight_report.stability_limit
+    kept.scale_bodies(2.0)
+    scaled.scale_bodies(2.0, scale_time_step=True)
+    assert kept.dt == dt
+    assert scaled.preflight_report.stability_limit == pytest.approx(2.0 * limit, rel=1e-12)
+    assert scaled.dt == pytest.approx(2.0 * dt, rel=1e-12)
+    assert scaled.dt / scaled.preflight_report.stability_limit == pytest.approx(dt / limit, rel=1e-12)
+    scaled.scale_bodies(0.25, scale_time_step=True)
+    assert scaled.dt == pytest.approx(0.5 * dt, rel=1e-12)
+
+
 def test_a_packing_that_cannot_fit_its_particles_says_so() -> None:
     """Particles that do not fit are a PreflightError naming the count and what to change, not a
     RuntimeError nor a packing a simulation would refuse: discs at 2 % porosity (a disc packing

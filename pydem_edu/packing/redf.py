@@ -19,7 +19,10 @@ Algorithm (every step is a run of the ordinary engine, no gravity):
 3. Repeat: multiply every size by (1 + g) (``growth``, larger while the walls feel nothing),
    (times 5 while the walls feel nothing, times (1 - p/p_max) as the pressure nears its limit),
    relax ``relax_steps`` steps with Cundall local damping (chi = ``relax_damping``, to reach
-   equilibrium quickly: packing is a quasi-static preparation, not a flow), and measure the
+   equilibrium quickly: packing is a quasi-static preparation, not a flow) at the particles' own
+   time step (dt grows with them, as the stability limit does: ``Simulation.scale_bodies(...,
+   scale_time_step=True)``; at the step of the first, shrunken particles a model 13 packing took
+   2484 stages and 68 s, at their own 1516 stages and 42-48 s), and measure the
    boundary pressure p = sum of wall normal forces / perimeter [Pa, per unit thickness].  If p
    exceeds ``max_pressure`` the friction angle is halved (down to 0) and sizes are held until p
    falls; once frictionless, sizes wait up to ``max_wait_stages`` relaxations for the pressure
@@ -358,7 +361,7 @@ def redf_pack(
             else:
                 rate = max(0.02, 1.0 - pressure / max_pressure) * growth
             new_factor = min(1.0, factor * (1.0 + rate))
-            sim.scale_bodies(new_factor / factor)
+            sim.scale_bodies(new_factor / factor, scale_time_step=True)
             factor = new_factor
             waited = 0
         else:
