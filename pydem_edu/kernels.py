@@ -59,3 +59,12 @@ def check_threads(threads: int, kernel: str) -> int:
     if threads > 1 and kernel != "compiled":
         raise InputError(f"threads = {threads} needs the compiled kernel (kernel = {kernel!r} was chosen)")
     return threads
+
+
+def use_threads(threads: int) -> None:
+    """Give Numba's parallel loops ``threads`` threads (before a parallel kernel's call: a process may run
+    simulations of several thread counts)."""
+    if threads > 1:
+        import numba
+
+        numba.set_num_threads(threads)

@@ -167,7 +167,8 @@ class Simulation:
             1.0 * float(self.discs.radius.mean()) if skin is None else require_positive("skin", skin, "m")
         )
         compiled = self.kernel == "compiled"
-        self._neighbours = NeighbourList(self.skin, search="cells" if compiled else "kdtree")
+        self._neighbours = NeighbourList(self.skin, search="cells" if compiled else "kdtree",
+                                         parallel=self.threads > 1)
         self._pairs = DiscPairContacts(self.particle_model, self.track_energy, compiled, self.max_overlap_fraction,
                                        self._clock)
         self._wall_contacts = DiscWallContacts(self.wall_model, self.track_energy, compiled,
@@ -473,8 +474,9 @@ class Simulation:
             force = np.zeros((n, 2))
             moment = np.zeros(n)
             kernel = self.compiled_kernel()
+            kernels.use_threads(self.threads)
             self._pairs.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment, kernel.module,
-                                            kernel.pair, self.energy, force, moment, parallel=self.threads > 1)
+                                            kernel.pair, self.energy, force, moment)
             self._wall_contacts.add_compiled_forces(x, y, arm_x, arm_y, state, walls, dt, increment, kernel.module,
                                                     kernel.wall, self.energy, force, moment)
             if len(self.bonds):

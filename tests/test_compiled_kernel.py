@@ -244,9 +244,9 @@ def test_check_contact_law_compares_a_twin_with_the_array_methods():
     assert check_contact_law(Coulomb(Rs=10.0))["twin_worst_relative_error"] < 1e-12
 
 
-#: run in a fresh interpreter with NUMBA_NUM_THREADS=2: the same column collapse on one thread and
-#: on two, through the compiled loop and one Python step at a time; the arrays go to the .npz named
-#: by argv[1]
+#: run in a fresh interpreter with NUMBA_NUM_THREADS=2: the same column collapse on the serial kernel
+#: (threads=1), and on the parallel one with two threads and with one (numba.set_num_threads held at
+#: 1), through the compiled loop and one Python step at a time; the arrays go to the .npz named by argv[1]
 _TWO_THREADS_SCRIPT = """
 import sys
 import numba
@@ -255,20 +255,23 @@ from pydem_edu.compiled import kernel_cache
 from pydem_edu.scenarios.column_collapse import column_collapse
 
 assert numba.config.NUMBA_NUM_THREADS == 2, numba.config.NUMBA_NUM_THREADS
+set_num_threads = numba.set_num_threads
 LEDGER = ("kinetic_translation", "kinetic_rotation", "gravitational", "strain_normal", "strain_shear",
           "dissipated_normal", "dissipated_friction", "dissipated_damping")
 arrays = {}
-for loop in ("python", "compiled"):  # the Python steps first: they call the parallel loop from Python
-    for threads in (1, 2):
+for loop in ("python", "compiled"):  # the Python steps first: they call the parallel pass from Python
+    for run, threads in (("serial", 1), ("parallel2", 2), ("parallel1", 2)):
+        numba.set_num_threads = set_num_threads if run != "parallel1" else (lambda n: set_num_threads(1))
         sim = column_collapse(12, 12, track_energy=True, kernel="compiled", threads=threads)
         if loop == "python":
             sim._compiled_loop_applies = lambda: False
         parallel = kernel_cache.kernel_for(sim.particle_model, sim.wall_model, parallel=True).module
-        used_before = len(parallel.contact_forces_parallel.signatures)
+        used_before = len(parallel.pair_forces.signatures)
         sim.run(steps=1200)
-        if loop == "python":  # the parallel function ran only on two threads
-            assert (len(parallel.contact_forces_parallel.signatures) > used_before) == (threads == 2)
-        key = f"{loop}{threads}"
+        if loop == "python" and run != "parallel1":  # the parallel module's pairs ran only for threads > 1
+            assert (len(parallel.pair_forces.signatures) > used_before) == (run == "parallel2")
+        assert numba.get_num_threads() == (1 if run == "parallel1" else 2) or run == "serial"
+        key = f"{loop}_{run}"
         for name in ("position", "velocity", "angle", "angular_velocity"):
             arrays[f"{key}_{name}"] = getattr(sim.bodies, name)
         arrays[f"{key}_ledger"] = np.array([getattr(sim.energy, k) for k in LEDGER])
@@ -277,12 +280,14 @@ np.savez(sys.argv[1], **arrays)
 """
 
 
-def test_the_parallel_contact_loop_equals_the_serial_one_bit_for_bit_on_any_machine(tmp_path):
-    """``Simulation(threads=2)`` sums the contacts onto the bodies in contact order, so two threads
-    take the steps of one to the last bit.  tests/test_compiled_steps.py checks it in this process,
+def test_the_parallel_kernel_takes_the_serial_steps_bit_for_bit_on_any_machine(tmp_path):
+    """``Simulation(threads=2)`` runs the stages of the step on the threads over fixed pieces
+    (pydem_edu.compiled.chunks), the serial kernel runs the same pieces one after the other: the
+    trajectory and the energy ledger are the same to the last bit on the serial kernel and on the
+    parallel one with two threads or one.  tests/test_compiled_steps.py checks it in this process,
     and skips where Numba has one thread; here a fresh interpreter is given two threads
     (NUMBA_NUM_THREADS=2, allowed on a one-core machine: the threads then share the core), so the
-    parallel loop runs and is compared on every machine."""
+    parallel kernel runs and is compared on every machine."""
     import os
     import subprocess
     import sys
@@ -292,7 +297,9 @@ def test_the_parallel_contact_loop_equals_the_serial_one_bit_for_bit_on_any_mach
                    env={**os.environ, "NUMBA_NUM_THREADS": "2"})
     with np.load(out) as runs:
         for loop in ("python", "compiled"):
-            for name in ("position", "velocity", "angle", "angular_velocity", "ledger", "contacts"):
-                np.testing.assert_array_equal(runs[f"{loop}2_{name}"], runs[f"{loop}1_{name}"], err_msg=f"{loop} {name}")
-            assert int(runs[f"{loop}1_contacts"]) > 100  # a dense scene: the threads split many contacts
-        np.testing.assert_array_equal(runs["compiled2_position"], runs["python2_position"])  # one scene, both loops
+            for name in ("position", "velocity", "angle", "angular_velocity", "contacts", "ledger"):
+                for run in ("parallel2", "parallel1"):
+                    np.testing.assert_array_equal(runs[f"{loop}_{run}_{name}"], runs[f"{loop}_serial_{name}"],
+                                                  err_msg=f"{loop} {run} {name}")
+            assert int(runs[f"{loop}_serial_contacts"]) > 100  # a dense scene: the threads split many contacts
+        np.testing.assert_array_equal(runs["compiled_parallel2_position"], runs["python_parallel2_position"])

@@ -130,7 +130,8 @@ def test_a_non_finite_velocity_stops_the_compiled_loop_naming_the_body():
 
 @pytest.mark.parametrize("loop", ["compiled loop", "python steps"])
 def test_two_threads_take_the_same_steps_as_one(loop):
-    """The parallel contact loop sums onto the bodies in contact order: the thread count changes nothing."""
+    """The kernels cut their loops into fixed pieces (pydem_edu.compiled.chunks): the thread count
+    changes no bit of the trajectory or the ledger."""
     import numba
 
     if numba.config.NUMBA_NUM_THREADS < 2:

@@ -29,8 +29,20 @@ def disc_pairs(x, y, first, second, radius_sum, signed):
     """Compiled :func:`~pydem_edu.contacts.narrow_phase.disc_pairs`: (rows, overlap, n_x, n_y, signed overlap)."""
     n = first.shape[0]
     rows, overlap, normal_x, normal_y, signed_overlap = _geometry_buffers(n, signed)
-    count = 0
-    for i in range(n):
+    count = disc_pairs_range(x, y, first, second, radius_sum, signed, 0, n, rows, overlap, normal_x, normal_y,
+                             signed_overlap)
+    return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], signed_overlap
+
+
+@njit(cache=True)
+def disc_pairs_range(x, y, first, second, radius_sum, signed, start, stop, rows, overlap, normal_x, normal_y,
+                     signed_overlap):
+    """:func:`disc_pairs` of the candidates ``start:stop``, in place: their contacts are written to
+    ``rows``, ``overlap``, ``normal_x``, ``normal_y`` from index ``start`` on, and (``signed``) every
+    candidate's signed overlap to ``signed_overlap[start:stop]``; returns the number of contacts.
+    Each part of the pairs writes its own slice: parts can run on separate threads."""
+    count = start
+    for i in range(start, stop):
         dx = x[first[i]] - x[second[i]]
         dy = y[first[i]] - y[second[i]]
         d2 = dx * dx + dy * dy
@@ -45,7 +57,7 @@ def disc_pairs(x, y, first, second, radius_sum, signed):
             normal_x[count] = dx / safe
             normal_y[count] = dy / safe
             count += 1
-    return rows[:count], overlap[:count], normal_x[:count], normal_y[:count], signed_overlap
+    return count - start
 
 
 @njit(cache=True)

@@ -56,7 +56,7 @@ logger = logging.getLogger(__name__)
 KERNEL_BODY_MARKER = "# --- kernel body ---"
 TEMPLATE = Path(__file__).with_name("step_template.py")
 #: engine files whose compiled functions a kernel calls (their text is part of the digest)
-ENGINE_SOURCES = (TEMPLATE, Path(__file__).with_name("geometry.py"),
+ENGINE_SOURCES = (TEMPLATE, Path(__file__).with_name("geometry.py"), Path(__file__).with_name("chunks.py"),
                   Path(__file__).parent.parent / "contacts" / "cell_list.py", Path(__file__))
 #: arguments of a normal law's one-contact function between its parameters and its history values
 NORMAL_INPUTS = ("overlap", "overlap_increment", "normal_rate", "kn", "effective_mass", "dt")
@@ -198,8 +198,8 @@ def kernel_source(functions: tuple[LawFunction, ...], parallel: bool = False) ->
              "Laws: " + "; ".join(f"{slot} = {f.function.__module__}.{f.function.__qualname__}"
                                   for slot, f in zip(LAW_SLOTS, functions, strict=True)),
              '"""', "", "import math", "", "import numpy as np", "from numba import njit, prange", "",
-             "from pydem_edu.compiled.geometry import disc_pairs, disc_walls",
-             "from pydem_edu.contacts.cell_list import moved_more_than", ""]
+             "from pydem_edu.compiled.chunks import CHUNKS, PAIR_PARTS, chunk_range, ordered_sum",
+             "from pydem_edu.compiled.geometry import disc_pairs_range, disc_walls", ""]
     distinct: dict[Callable, str] = {}
     for f in functions:
         if f.function not in distinct:

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from pydem_edu.compiled.geometry import _at_joint, _local_distance
 
@@ -62,6 +62,43 @@ def candidate_pairs(x, y, radius, body, fixed, excluded, skin):
     n = x.shape[0]
     if n < 2:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    table = _cell_table(x, y, radius, body, fixed, skin)
+    return _pairs_of_discs(0, n, x, y, radius, body, fixed, excluded, skin, table)
+
+
+@njit(cache=True, parallel=True)
+def candidate_pairs_parallel(x, y, radius, body, fixed, excluded, skin):
+    """:func:`candidate_pairs` on Numba's threads (``Simulation(threads > 1)``): the discs are cut into
+    fixed pieces, each piece's pairs found as the serial search finds them, then joined in piece
+    order: the same arrays, bit for bit."""
+    n = x.shape[0]
+    if n < 2:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    table = _cell_table(x, y, radius, body, fixed, skin)
+    pieces = 16
+    found = np.zeros(pieces + 1, dtype=np.int64)
+    firsts = [np.zeros(0, dtype=np.int64) for _ in range(pieces)]
+    seconds = [np.zeros(0, dtype=np.int64) for _ in range(pieces)]
+    for piece in prange(pieces):
+        start, stop = (piece * n) // pieces, ((piece + 1) * n) // pieces
+        firsts[piece], seconds[piece] = _pairs_of_discs(start, stop, x, y, radius, body, fixed, excluded, skin, table)
+        found[piece + 1] = firsts[piece].shape[0]
+    for piece in range(pieces):
+        found[piece + 1] += found[piece]
+    first = np.empty(found[pieces], dtype=np.int64)
+    second = np.empty(found[pieces], dtype=np.int64)
+    for piece in prange(pieces):
+        first[found[piece]:found[piece + 1]] = firsts[piece]
+        second[found[piece]:found[piece + 1]] = seconds[piece]
+    return first, second
+
+
+@njit(cache=True)
+def _cell_table(x, y, radius, body, fixed, skin):
+    """The hashed cell list of the discs: (column, row, bucket start, members, and the members' x, y,
+    radius, cell, body, fixed in member order, so that the search reads memory in sequence, the hash
+    mask, the cell code stride)."""
+    n = x.shape[0]
     cell = 2.0 * radius.max() + skin
     x_min, y_min = x.min(), y.min()
     size = 1
@@ -84,7 +121,6 @@ def candidate_pairs(x, y, radius, body, fixed, excluded, skin):
     for i in range(n):
         members[count[bucket[i]]] = i
         count[bucket[i]] += 1
-    # the members' numbers in member order, so that the inner loop reads memory in sequence
     stride = np.int64(1) << 31
     member_x = np.empty(n)
     member_y = np.empty(n)
@@ -97,14 +133,23 @@ def candidate_pairs(x, y, radius, body, fixed, excluded, skin):
         member_x[m], member_y[m], member_radius[m] = x[j], y[j], radius[j]
         member_cell[m] = column[j] * stride + row[j]
         member_body[m], member_fixed[m] = body[j], fixed[j]
+    return (column, row, start, members, member_x, member_y, member_radius, member_cell, member_body, member_fixed,
+            mask, stride)
 
-    capacity = 8 * n
+
+@njit(cache=True)
+def _pairs_of_discs(first_disc, end_disc, x, y, radius, body, fixed, excluded, skin, table):
+    """The candidate pairs (a, b), a < b, of the discs a in ``first_disc:end_disc``, sorted by key."""
+    n = x.shape[0]
+    (column, row, start, members, member_x, member_y, member_radius, member_cell, member_body, member_fixed, mask,
+     stride) = table
+    capacity = 8 * (end_disc - first_disc) + 8
     first = np.empty(capacity, dtype=np.int64)
     second = np.empty(capacity, dtype=np.int64)
     found = 0
     near = np.empty(64, dtype=np.int64)  # the partners of one disc, sorted before they are stored
     margin = 1.0 + 1.0e-9  # the squared-distance pre-test keeps every pair the exact test keeps
-    for i in range(n):
+    for i in range(first_disc, end_disc):
         n_near = 0
         x_i, y_i, radius_i, body_i, fixed_i = x[i], y[i], radius[i], body[i], fixed[i]
         for dc in range(-1, 2):

@@ -45,11 +45,12 @@ def pair_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 class NeighbourList:
     """Verlet list with skin [m]; ``search`` one of SEARCHES; ``rebuilds`` counts how often it was rebuilt."""
 
-    def __init__(self, skin: float, search: str = "kdtree") -> None:
+    def __init__(self, skin: float, search: str = "kdtree", parallel: bool = False) -> None:
         if search not in SEARCHES:
             raise ValueError(f"search = {search!r} is not one of {', '.join(map(repr, SEARCHES))}")
         self.skin = float(skin)
         self.search = search
+        self.parallel = bool(parallel)  # the cell search on Numba's threads (the same candidates)
         self.rebuilds = 0
         self._reference: np.ndarray | None = None
 
@@ -90,8 +91,9 @@ class NeighbourList:
         self.rebuilds += 1
         n = len(radius)
         if self.search == "cells":
-            a, b = cell_list.candidate_pairs(disc_positions[:, 0].copy(), disc_positions[:, 1].copy(), radius,
-                                             disc_body, disc_fixed, np.sort(excluded_keys), self.skin)
+            search = cell_list.candidate_pairs_parallel if getattr(self, "parallel", False) else cell_list.candidate_pairs
+            a, b = search(disc_positions[:, 0].copy(), disc_positions[:, 1].copy(), radius, disc_body, disc_fixed,
+                          np.sort(excluded_keys), self.skin)
             return Candidates(a, b, *self._wall_candidates(disc_positions, radius, disc_fixed, walls))
         if n > 1:
             tree = cKDTree(disc_positions, balanced_tree=False, compact_nodes=False)  # faster to build

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pydem_edu import timestep
+from pydem_edu import kernels, timestep
 from pydem_edu.compiled import step_template
 from pydem_edu.compiled.kernel_cache import CompiledKernel
 from pydem_edu.contacts.narrow_phase import ContactGeometry
@@ -68,10 +68,7 @@ def _run_steps(sim: Simulation, max_steps: int) -> tuple[int, int]:
     chi = sim.damping.chi if isinstance(sim.damping, CundallLocalDamping) else 0.0
     positions = sim._positions
     kernel = sim.compiled_kernel()
-    if sim.threads > 1:
-        import numba
-
-        numba.set_num_threads(sim.threads)
+    kernels.use_threads(sim.threads)
     (done, status, pair_history, wall_history, pair_last, wall_last, potential, velocity_before,
      omega_before) = leapfrog_steps(
         kernel, max_steps, sim.dt, sim._increment_dt,

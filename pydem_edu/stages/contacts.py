@@ -217,30 +217,36 @@ class ContactStage:
     def add_compiled_forces(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray | None,
                             arm_y: np.ndarray | None, bodies: BodyArrays, walls: WallArrays, dt: float,
                             increment_dt: float, kernel_module: ModuleType, law_arguments: tuple,
-                            ledger: EnergyLedger, force: np.ndarray, moment: np.ndarray,
-                            parallel: bool = False) -> None:
+                            ledger: EnergyLedger, force: np.ndarray, moment: np.ndarray) -> None:
         """:meth:`forces` through the compiled loop; adds to ``force`` and ``moment`` in place.
 
         ``kernel_module`` and ``law_arguments`` come from the simulation's
         :class:`~pydem_edu.compiled.kernel_cache.CompiledKernel` (the module compiled for its laws,
         and this set's (normal parameters, tangential parameters, slip from the elastic force,
-        normal and tangential history fields)).  ``parallel``: the loop's per-contact pass on
-        Numba's threads (the same result bit for bit).
+        normal and tangential history fields)); a parallel kernel's module computes the particle pairs
+        on Numba's threads (the same result bit for bit).  The history is updated in place.
         """
-        rows, overlap, n_x, n_y, wall, signed = self._compiled_geometry(x, y, walls, self.track_energy)
         normal_parameters, tangential_parameters, slip_from_elastic, normal_fields, tangential_fields = law_arguments
-        contact_forces = kernel_module.contact_forces_parallel if parallel else kernel_module.contact_forces
-        (new, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
-         worst) = contact_forces(
-            self.is_wall, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y,
-            _EMPTY if arm_x is None else arm_x, _EMPTY if arm_y is None else arm_y,
-            bodies.velocity, bodies.angular_velocity,
-            self.history.values, self.rows_in_force(), normal_fields, tangential_fields,
-            self.track_energy, normal_parameters, tangential_parameters, slip_from_elastic,
-            dt, increment_dt, self.max_overlap_fraction, force, moment)
+        arm_x = _EMPTY if arm_x is None else arm_x
+        arm_y = _EMPTY if arm_y is None else arm_y
+        if not self.is_wall:  # the pairs in the kernel's parts, as its time loop computes them
+            wall = None
+            (rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n,
+             stored_s, worst) = kernel_module.pair_forces(
+                x, y, *self.compiled_arrays(), arm_x, arm_y, bodies.velocity, bodies.angular_velocity,
+                self.history.values, self.rows_in_force(), normal_fields, tangential_fields, self.track_energy,
+                normal_parameters, tangential_parameters, slip_from_elastic, dt, increment_dt,
+                self.max_overlap_fraction, force, moment)
+        else:
+            rows, overlap, n_x, n_y, wall, signed = self._compiled_geometry(x, y, walls, self.track_energy)
+            (_, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
+             worst) = kernel_module.contact_forces(
+                self.is_wall, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y, arm_x, arm_y,
+                bodies.velocity, bodies.angular_velocity, self.history.values, self.rows_in_force(), normal_fields,
+                tangential_fields, self.track_energy, normal_parameters, tangential_parameters, slip_from_elastic,
+                dt, increment_dt, self.max_overlap_fraction, force, moment, 0, self.history.values.shape[1])
         if worst >= 0:
             self.overlap_error(ContactGeometry(rows, overlap, n_x, n_y, wall=wall))
-        self.history.values = new
         if self.track_energy:
             ledger.book_contacts(work_n, work_s, self.stored, (stored_n, stored_s))
             self.stored = (stored_n, stored_s)
