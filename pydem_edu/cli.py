@@ -64,7 +64,11 @@ def _bench(args: argparse.Namespace) -> int:
     for kernel in kernels:
         if kernel not in KERNELS:
             raise UnknownNameError(f"--kernel {kernel!r} is not a contact kernel; allowed: {', '.join(KERNELS)}")
-    for name, value in (("--steps", args.steps), ("--repeats", args.repeats), ("--threads", args.threads)):
+    try:
+        threads = tuple(int(t) for t in str(args.threads).split(","))
+    except ValueError:
+        raise InputError(f"--threads {args.threads!r} must be thread counts separated by commas, e.g. 1,2") from None
+    for name, value in (("--steps", args.steps), ("--repeats", args.repeats), ("--threads", min(threads))):
         if value < 1:
             raise InputError(f"{name} {value} must be >= 1")
     try:  # float() of the user's text, nothing else: not a number is refused just below, as is <= 0
@@ -74,7 +78,7 @@ def _bench(args: argparse.Namespace) -> int:
     if skin is not None and not skin > 0.0:
         raise InputError(f"--skin {args.skin!r} must be a length > 0 [m] or 'engine' (the engine's default)")
     run(sizes, args.steps, args.repeats, args.lammps, Path(args.lammps_script) if args.lammps_script else None,
-        track_energy=args.track_energy, kernels=kernels, skin=skin, threads=args.threads)
+        track_energy=args.track_energy, kernels=kernels, skin=skin, threads=threads)
     return 0
 
 
@@ -489,8 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "reported (default 3)")
     bench.add_argument("--lammps", action="store_true", help="also run LAMMPS on the same problem (see --lammps-script)")
     bench.add_argument("--lammps-script", default=None, help="path of lammps_throughput.sh")
-    bench.add_argument("--threads", type=int, default=1, help="Numba threads of our runs (the compiled contact "
-                       "loop); LAMMPS then on as many MPI ranks")
+    bench.add_argument("--threads", default="1", help="Numba threads of our runs, comma-separated (e.g. 1,2: "
+                       "both, interleaved, and their ratio); LAMMPS then on as many MPI ranks")
     bench.add_argument("--skin", default="0.45", help="Verlet skin [m] (default 0.45, LAMMPS's), or 'engine': "
                        "the engine's default, what a user who sets nothing gets")
     bench.add_argument("--track-energy", action="store_true", help="keep the energy ledger during the run")

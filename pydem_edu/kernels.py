@@ -10,6 +10,8 @@ that has one, built-in or the user's, runs in the same loop (:mod:`pydem_edu.com
 
 from __future__ import annotations
 
+import os
+import warnings
 from collections.abc import Sequence
 
 from contact_laws.model import ContactModel
@@ -58,6 +60,11 @@ def check_threads(threads: int, kernel: str) -> int:
         raise InputError(f"threads = {threads!r} must be an integer from 1 to {available} (NUMBA_NUM_THREADS)")
     if threads > 1 and kernel != "compiled":
         raise InputError(f"threads = {threads} needs the compiled kernel (kernel = {kernel!r} was chosen)")
+    limit = os.environ.get("OMP_NUM_THREADS", "")
+    if threads > 1 and limit.isdigit() and int(limit) < threads and numba.config.THREADING_LAYER in ("default", "omp"):
+        warnings.warn(f"threads = {threads}, but OMP_NUM_THREADS={limit} holds Numba's OpenMP threading layer to "
+                      f"{limit} thread(s): the run takes the same steps, no faster.  Unset OMP_NUM_THREADS or set it "
+                      f"to {threads} (or choose NUMBA_THREADING_LAYER=workqueue)", stacklevel=3)
     return threads
 
 

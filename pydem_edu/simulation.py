@@ -94,11 +94,15 @@ class Simulation:
         same results to rounding, several times faster), or ``"auto"`` (default: compiled when every law of both models has a
         twin of its own class, :func:`contact_laws.base.own_scalar_twin`, else NumPy).  The chosen
         one is ``sim.kernel``.
-    threads : threads for the compiled contact loop of the particle pairs, default 1.  The
-        contacts are computed in parallel and summed onto the bodies in contact order, so the
-        result is the same bit for bit for any number; it pays on a large system and a machine
-        with idle cores, not in a sweep that already runs one process per core.  At most
-        Numba's thread count (``NUMBA_NUM_THREADS``, the number of cores by default).
+    threads : Numba threads for the compiled step, default 1.  With more, the stages of the
+        compiled step (positions, the particle pairs in two parts, the update, the cell search)
+        run on the threads; every loop is cut into fixed pieces whatever the count
+        (:mod:`pydem_edu.compiled.chunks`), so the run is the same bit for bit for any number.
+        Measured on the 2-core VM (docs/performance.md, engine v4): two threads run a dense
+        3600-disc collapse 1.3-1.5x faster and the dilute paper-scale avalanche 0.84x (slower), so
+        the default stays 1; a sweep that already runs one process per core gains nothing.  At
+        most Numba's thread count (``NUMBA_NUM_THREADS``, the number of cores by default); with
+        Numba's OpenMP layer, ``OMP_NUM_THREADS`` must not be lower (warned).
     """
 
     def __init__(

@@ -145,6 +145,13 @@ def analyse(
         k_pw = float(series_stiffness(k_particle, k_wall))
         omegas.append(np.sqrt(wall_factor * k_pw * w_max))
         kinds.append((m_min, float(series_stiffness(disc_kn.max(), wall_kn.max())), wall_factor, wall_rest_fraction))
+    for _, k_n, _, _ in kinds:  # a stiffness too small for a float's square underflows to 0 in series
+        if k_n <= 0.0:
+            raise PreflightError(
+                f"the contact stiffness in series K_n = {k_n!r} N/m (from k_n = {float(disc_kn.max()):.4g} N/m of "
+                f"the particles{' and ' + format(float(wall_kn.max()), '.4g') + ' N/m of the walls' if wall_kn.size else ''}) "
+                "is not positive: a k_n this small underflows a float's arithmetic (k_i k_j / (k_i + k_j)); give a "
+                "stiffness of at least 1e-100 N/m")
     # the loading branch K_n is there in every law: the stiffest branch is at least K_n
     periods = [math.pi * math.sqrt(m_eff / (max(f, 1.0) * k)) for m_eff, k, f, _ in kinds]
     shortest = int(np.argmin(periods))

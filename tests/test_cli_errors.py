@@ -235,6 +235,7 @@ def test_an_unknown_name_is_named_with_the_valid_ones(command, words, tmp_path, 
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--skin", "wide"], ["--skin", "'wide'", "engine"]),
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--skin", "-1"], ["--skin", "'-1'", "> 0"]),
     (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--threads", "0"], ["--threads", "0"]),
+    (["bench", "--sizes", "2", "--steps", "10", "--repeats", "1", "--threads", "1,two"], ["--threads", "'1,two'"]),
     # values refused by the library (an InputError), not by the command line itself
     (["repose", "--material", "glass", "--phi-m", "95", "--out", "{tmp}/r"], ["phi_m = 95.0 deg", "[0, 90)"]),
     (["repose", "--material", "glass", "--pour-damping", "1", "--out", "{tmp}/r"], ["pour_damping = 1.0", "[0, 1)"]),

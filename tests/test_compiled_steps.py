@@ -8,6 +8,8 @@ the energy ledger agree bit for bit, rebuilds, recorders and stops included.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -153,6 +155,22 @@ def test_two_threads_take_the_same_steps_as_one(loop):
 def test_a_bad_thread_count_is_refused(threads, message):
     with pytest.raises(ValueError, match=message):
         column_collapse(3, 3, threads=threads)
+
+
+def test_omp_num_threads_below_the_threads_asked_is_warned(monkeypatch):
+    """Numba's OpenMP layer obeys OMP_NUM_THREADS: threads = 2 under OMP_NUM_THREADS=1 would run on one
+    thread without a word (measured: no faster), so the Simulation says so, naming the variable."""
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one thread only on this machine")
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    with pytest.warns(UserWarning, match="OMP_NUM_THREADS=1 holds Numba's OpenMP threading layer to 1"):
+        column_collapse(3, 3, kernel="compiled", threads=2)
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        column_collapse(3, 3, kernel="compiled", threads=2)
 
 
 def test_threads_need_the_compiled_kernel():

@@ -141,6 +141,16 @@ def test_a_scenario_accepts_a_number_or_refuses_it_with_an_input_error(cls, data
     assert getattr(scenario, name) == value
 
 
+def test_a_stiffness_whose_square_underflows_is_refused_not_divided_by():
+    """Hypothesis found it (ChuteScenario, kn = 8.17e-199 N/m): K_n in series, k^2 / 2k, underflowed to 0
+    and the pre-flight divided by it (ZeroDivisionError); it is now a PreflightError naming K_n."""
+    from pydem_edu.errors import PreflightError
+    from pydem_edu.scenarios.chute import ChuteScenario
+
+    with pytest.raises(PreflightError, match=r"contact stiffness in series K_n = 0.0 N/m"):
+        replace(_default(ChuteScenario), kn=8.169806381398927e-199)
+
+
 @pytest.mark.parametrize("cls", SCENARIOS, ids=lambda cls: cls.__name__)
 def test_a_huge_particle_scale_is_refused_by_name_not_by_an_overflow(cls):
     """The example hypothesis found: particle_scale = 1e154 overflowed the largest grain's mass

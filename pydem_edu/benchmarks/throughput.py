@@ -65,7 +65,8 @@ def measure_once(side: int, steps: int, track_energy: bool = False, kernel: str 
 
 def _child(side: int, steps: int, track_energy: bool, kernel: str, skin: float | None,
            threads: int = 1) -> dict[str, float]:
-    env = {**os.environ, **SINGLE_THREAD, "NUMBA_NUM_THREADS": str(threads)}
+    # one BLAS thread; Numba's own threads as asked (its OpenMP layer obeys OMP_NUM_THREADS too)
+    env = {**os.environ, **SINGLE_THREAD, "NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)}
     code = ("import json, sys; from pydem_edu.benchmarks.throughput import measure_once; "
             f"print(json.dumps(measure_once({side}, {steps}, {track_energy}, {kernel!r}, {skin!r}, {threads})))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
@@ -122,60 +123,74 @@ def lammps_script_path(lammps_script: str | os.PathLike[str] | None = None) -> P
 def run(sizes: list[int], steps: int, repeats: int, lammps: bool,
         lammps_script: str | os.PathLike[str] | None = None,
         track_energy: bool = False, kernels: tuple[str, ...] = ("auto",),
-        skin: float | None = BENCH_SKIN, threads: int = 1) -> list[dict[str, float]]:
-    """Measure every size and kernel; print one line per measurement and a summary; return the summary rows.
+        skin: float | None = BENCH_SKIN, threads: int | tuple[int, ...] = 1) -> list[dict[str, float]]:
+    """Measure every size, kernel and thread count; print one line per measurement and a summary; return
+    the summary rows.
 
     ``lammps_script``: the LAMMPS driver run when ``lammps`` is True (default
     :data:`DEFAULT_LAMMPS_SCRIPT`, the developers' checkout); a missing script is reported before
     anything is measured.  Repeats are interleaved (kernel 1, kernel 2, LAMMPS, then again), so
     every side sees the same machine load.  ``skin`` [m]: the Verlet skin (default the benchmark's
     0.45 m, LAMMPS's; None: the engine's default, what a user who sets nothing gets).  ``threads``:
-    Numba threads of our runs (the compiled contact loop); LAMMPS then runs on as many MPI ranks
-    (``mpirun -np``, when ``threads`` > 1: the driver's third argument).
+    Numba thread counts of our runs (one, or several measured in turn); LAMMPS then runs on as many
+    MPI ranks (``mpirun -np`` when more than one), and with several counts the summary gives each
+    count's throughput against the first's, medians of the same run.
     """
+    thread_counts = (threads,) if isinstance(threads, int) else tuple(threads)
     script = lammps_script_path(lammps_script) if lammps else None
     rows = []
     for side in sizes:
-        ours: dict[str, list[float]] = {k: [] for k in kernels}
-        memory: dict[str, list[float]] = {k: [] for k in kernels}
-        theirs: list[float] = []
+        configurations = [(kernel, count) for kernel in kernels for count in thread_counts]
+        ours: dict[tuple[str, int], list[float]] = {c: [] for c in configurations}
+        memory: dict[tuple[str, int], list[float]] = {c: [] for c in configurations}
+        theirs: dict[int, list[float]] = {count: [] for count in thread_counts}
         names: dict[str, str] = {}
         for k in range(repeats):
-            for kernel in kernels:
-                result = _child(side, steps, track_energy, kernel, skin, threads)
+            for kernel, count in configurations:
+                result = _child(side, steps, track_energy, kernel, skin, count)
                 names[kernel] = result["kernel"]
-                ours[kernel].append(result["particle_steps_per_s"])
-                memory[kernel].append(result["peak_rss_mib"])
-                print(f"  pydem-edu ({result['kernel']}) N={result['N']} run {k + 1}: "
-                      f"{result['particle_steps_per_s']:.4g} particle-steps/s, loop {result['loop_s']:.2f} s, "
+                ours[kernel, count].append(result["particle_steps_per_s"])
+                memory[kernel, count].append(result["peak_rss_mib"])
+                print(f"  pydem-edu ({result['kernel']}, {count} thread{'s' if count > 1 else ''}) N={result['N']} "
+                      f"run {k + 1}: {result['particle_steps_per_s']:.4g} particle-steps/s, loop {result['loop_s']:.2f} s, "
                       f"peak RSS {result['peak_rss_mib']:.0f} MiB, skin {result['skin_m']:.3g} m, "
                       f"{result['rebuilds']} rebuilds, "
                       f"{result['contacts']} contacts at the end", flush=True)
             if script is not None:
-                value = _lammps(script, side, steps, threads)
-                if value is not None:
-                    theirs.append(value)
-                    print(f"  LAMMPS    N={side * side} run {k + 1}: {value:.4g} particle-steps/s", flush=True)
-        for kernel in kernels:
-            row = {"N": side * side, "steps": steps, "kernel": names[kernel],
-                   "pydem_edu": statistics.median(ours[kernel]), "peak_rss_mib": statistics.median(memory[kernel])}
-            if theirs:
-                row["lammps"] = statistics.median(theirs)
+                for count in thread_counts:
+                    value = _lammps(script, side, steps, count)
+                    if value is not None:
+                        theirs[count].append(value)
+                        print(f"  LAMMPS ({count} rank{'s' if count > 1 else ''}) N={side * side} run {k + 1}: "
+                              f"{value:.4g} particle-steps/s", flush=True)
+        for kernel, count in configurations:
+            row = {"N": side * side, "steps": steps, "kernel": names[kernel], "threads": count,
+                   "pydem_edu": statistics.median(ours[kernel, count]),
+                   "peak_rss_mib": statistics.median(memory[kernel, count])}
+            if theirs[count]:
+                row["lammps"] = statistics.median(theirs[count])
                 row["ratio"] = row["pydem_edu"] / row["lammps"]
             rows.append(row)
-    print("\nmedians (one core):")
-    print(f"{'N':>7} {'kernel':>9} {'pydem-edu [p-steps/s]':>22} {'us/particle-step':>17} {'peak RSS [MiB]':>15}"
-          + (f" {'LAMMPS [p-steps/s]':>19} {'ratio':>6}" if lammps else ""))
+    print("\nmedians:")
+    print(f"{'N':>7} {'kernel':>9} {'threads':>7} {'pydem-edu [p-steps/s]':>22} {'us/particle-step':>17} "
+          f"{'peak RSS [MiB]':>15}" + (f" {'LAMMPS [p-steps/s]':>19} {'ratio':>6}" if lammps else ""))
     for row in rows:
-        line = (f"{row['N']:>7} {row['kernel']:>9} {row['pydem_edu']:>22.4g} {1e6 / row['pydem_edu']:>17.3f} "
-                f"{row['peak_rss_mib']:>15.0f}")
+        line = (f"{row['N']:>7} {row['kernel']:>9} {row['threads']:>7} {row['pydem_edu']:>22.4g} "
+                f"{1e6 / row['pydem_edu']:>17.3f} {row['peak_rss_mib']:>15.0f}")
         if "lammps" in row:
             line += f" {row['lammps']:>19.4g} {row['ratio']:>6.3f}"
         print(line)
+    for row in rows:
+        base = next(r for r in rows if r["N"] == row["N"] and r["kernel"] == row["kernel"]
+                    and r["threads"] == thread_counts[0])
+        if row["threads"] != thread_counts[0]:
+            print(f"N={row['N']} ({row['kernel']}): {row['threads']} threads {row['pydem_edu'] / base['pydem_edu']:.2f}x "
+                  f"{thread_counts[0]} (medians of the same run)")
     for kernel in {row["kernel"] for row in rows}:
-        mine = [r for r in rows if r["kernel"] == kernel]
-        if len(mine) > 1:
-            cost = [1.0 / r["pydem_edu"] for r in mine]
-            print(f"cost per particle-step ({kernel}), N={mine[-1]['N']} vs N={mine[0]['N']}: "
-                  f"{cost[-1] / cost[0]:.2f}x")
+        for count in thread_counts:
+            mine = [r for r in rows if r["kernel"] == kernel and r["threads"] == count]
+            if len(mine) > 1:
+                cost = [1.0 / r["pydem_edu"] for r in mine]
+                print(f"cost per particle-step ({kernel}, {count} thread{'s' if count > 1 else ''}), "
+                      f"N={mine[-1]['N']} vs N={mine[0]['N']}: {cost[-1] / cost[0]:.2f}x")
     return rows
