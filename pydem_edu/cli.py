@@ -30,9 +30,14 @@ import math
 import os
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 from pydem_edu.errors import InputError, OutputError, PydemError, SimulationError, UnknownNameError
+
+#: when this command started (the module is the entry point's first import): the wall time a user
+#: waited, the interpreter's imports and the outputs included
+COMMAND_STARTED = time.monotonic()
 
 #: the contact kernels of ``Simulation(kernel=...)``
 KERNELS = ("auto", "numpy", "compiled")
@@ -108,14 +113,16 @@ def _run(args: argparse.Namespace) -> int:
             log_line(f"resume with: pydem-edu run {args.scenario}{quick}{cache} --out {out} --resume")
         raise
     _print_metrics(scenario.name, metrics)
-    print(f"outputs in {out}/")
+    print(f"outputs in {out}/ ({time.monotonic() - COMMAND_STARTED:.0f} s in all since the command started, "
+          "the imports, compilation and the outputs included)")
     return 0
 
 
 def _print_metrics(name: str, metrics: dict) -> None:
     """A run's stop reason and wall time, then each of its metrics ("ours") with the paper's beside it."""
     wall = (metrics.get("wall_time_s") or {}).get("total")
-    print(f"{name}: {metrics.get('stop_reason', 'done')}" + (f" ({wall:.0f} s wall)" if wall is not None else ""))
+    print(f"{name}: {metrics.get('stop_reason', 'done')}"
+          + (f" ({wall:.0f} s of wall time to prepare and run it)" if wall is not None else ""))
     paper = metrics.get("paper") or {}
     units = metrics.get("units") or {}
     for key, value in (metrics.get("ours") or {}).items():

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from dataclasses import fields
 from pathlib import Path
@@ -261,9 +262,17 @@ def _run_small_profile(folder: Path, name: str, plain_end: float, max_duration: 
     return scenario, out, json.loads((out / "metrics.json").read_text())
 
 
-def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypatch):
-    """A small slope of one's own, end to end: the same files and metrics as a Table 2 run."""
+def test_a_profile_runs_through_the_cli_with_table2s_outputs(tmp_path, monkeypatch, capsys):
+    """A small slope of one's own, end to end: the same files and metrics as a Table 2 run; the console
+    ends with the wall time the user waited (since the command started), not only the run's."""
+    from pydem_edu import cli
+
+    monkeypatch.setattr(cli, "COMMAND_STARTED", cli.time.monotonic() - 1000.0)  # as if started 1000 s ago
     scenario, out, metrics = _run_small_profile(tmp_path, "small", 400.0, 20.0)
+    printed = capsys.readouterr().out
+    assert "s of wall time to prepare and run it)" in printed
+    waited = re.search(r"outputs in .*/ \((\d+) s in all since the command started", printed)
+    assert waited is not None and int(waited.group(1)) >= 1000, printed[-400:]
     assert metrics["scenario"]["profile"] == [[0.0, 60.0], [60.0, 0.0, 20.0], [400.0, 0.0]]
     assert metrics["paper"] is None
     ours = metrics["ours"]
