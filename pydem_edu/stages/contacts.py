@@ -126,7 +126,13 @@ class ContactStage:
         """The narrow phase (NumPy): the candidates in contact, their overlaps and normals."""
         raise NotImplementedError
 
-    def _compiled_geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed: bool):
+    def _compiled_contacts(self, x: np.ndarray, y: np.ndarray, arm_x: np.ndarray, arm_y: np.ndarray,
+                           bodies: BodyArrays, walls: WallArrays, dt: float, increment_dt: float,
+                           kernel_module: ModuleType, law_arguments: tuple, force: np.ndarray,
+                           moment: np.ndarray) -> tuple:
+        """This set's narrow phase and laws in the kernel (history updated in place, the forces added to
+        the bodies'): (rows, U, n_x, n_y, wall touched or None, F_n, F_s, point x, point y, normal work,
+        shear work, stored normal, stored shear, index of the worst overlap or -1)."""
         raise NotImplementedError
 
     def _second_body(self, rows: np.ndarray, overlap: np.ndarray, radius_a: np.ndarray):
@@ -226,25 +232,11 @@ class ContactStage:
         normal and tangential history fields)); a parallel kernel's module computes the particle pairs
         on Numba's threads (the same result bit for bit).  The history is updated in place.
         """
-        normal_parameters, tangential_parameters, slip_from_elastic, normal_fields, tangential_fields = law_arguments
         arm_x = _EMPTY if arm_x is None else arm_x
         arm_y = _EMPTY if arm_y is None else arm_y
-        if not self.is_wall:  # the pairs in the kernel's parts, as its time loop computes them
-            wall = None
-            (rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n,
-             stored_s, worst) = kernel_module.pair_forces(
-                x, y, *self.compiled_arrays(), arm_x, arm_y, bodies.velocity, bodies.angular_velocity,
-                self.history.values, self.rows_in_force(), normal_fields, tangential_fields, self.track_energy,
-                normal_parameters, tangential_parameters, slip_from_elastic, dt, increment_dt,
-                self.max_overlap_fraction, force, moment)
-        else:
-            rows, overlap, n_x, n_y, wall, signed = self._compiled_geometry(x, y, walls, self.track_energy)
-            (_, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
-             worst) = kernel_module.contact_forces(
-                self.is_wall, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y, arm_x, arm_y,
-                bodies.velocity, bodies.angular_velocity, self.history.values, self.rows_in_force(), normal_fields,
-                tangential_fields, self.track_energy, normal_parameters, tangential_parameters, slip_from_elastic,
-                dt, increment_dt, self.max_overlap_fraction, force, moment, 0, self.history.values.shape[1])
+        (rows, overlap, n_x, n_y, wall, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n,
+         stored_s, worst) = self._compiled_contacts(x, y, arm_x, arm_y, bodies, walls, dt, increment_dt, kernel_module,
+                                                    law_arguments, force, moment)
         if worst >= 0:
             self.overlap_error(ContactGeometry(rows, overlap, n_x, n_y, wall=wall))
         if self.track_energy:
@@ -312,10 +304,18 @@ class DiscPairContacts(ContactStage):
     def geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed_overlap: bool = False) -> ContactGeometry:
         return narrow_phase.disc_pairs(x, y, self.first, self.second, self.radius_sum, signed_overlap)
 
-    def _compiled_geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed: bool):
-        rows, overlap, n_x, n_y, signed_overlap = compiled_geometry.disc_pairs(x, y, self.first, self.second,
-                                                                       self.radius_sum, signed)
-        return rows, overlap, n_x, n_y, None, signed_overlap
+    def _compiled_contacts(self, x, y, arm_x, arm_y, bodies, walls, dt, increment_dt, kernel_module, law_arguments,
+                           force, moment):
+        """The pairs through the kernel's ``pair_forces`` (its parts, as its time loop computes them)."""
+        normal_parameters, tangential_parameters, slip_from_elastic, normal_fields, tangential_fields = law_arguments
+        (rows, overlap, n_x, n_y, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
+         worst) = kernel_module.pair_forces(
+            x, y, *self.compiled_arrays(), arm_x, arm_y, bodies.velocity, bodies.angular_velocity,
+            self.history.values, self.rows_in_force(), normal_fields, tangential_fields, self.track_energy,
+            normal_parameters, tangential_parameters, slip_from_elastic, dt, increment_dt, self.max_overlap_fraction,
+            force, moment)
+        return (rows, overlap, n_x, n_y, None, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n,
+                stored_s, worst)
 
     def _second_body(self, rows: np.ndarray, overlap: np.ndarray, radius_a: np.ndarray):
         return self.body_second[rows], self.second[rows], self.radius_sum[rows] - radius_a - 0.5 * overlap
@@ -371,11 +371,22 @@ class DiscWallContacts(ContactStage):
         return narrow_phase.disc_walls(x, y, self.row_disc, self.row_wall, self.run_start, self.radius_sum, walls,
                                        signed_overlap)
 
-    def _compiled_geometry(self, x: np.ndarray, y: np.ndarray, walls: WallArrays, signed: bool):
+    def _compiled_contacts(self, x, y, arm_x, arm_y, bodies, walls, dt, increment_dt, kernel_module, law_arguments,
+                           force, moment):
+        """The wall contacts: the compiled narrow phase, then the kernel's ``contact_forces`` over all rows."""
+        normal_parameters, tangential_parameters, slip_from_elastic, normal_fields, tangential_fields = law_arguments
         w = walls
-        return compiled_geometry.disc_walls(x, y, self.row_disc, self.row_wall, self.run_start, self.radius_sum, w.kind,
-                                    w.p0, w.p1, w.angle0, w.span, w.caps, w.side, w.neighbour, w.neighbour_end,
-                                    w.corner, signed)
+        rows, overlap, n_x, n_y, wall, signed = compiled_geometry.disc_walls(
+            x, y, self.row_disc, self.row_wall, self.run_start, self.radius_sum, w.kind, w.p0, w.p1, w.angle0, w.span,
+            w.caps, w.side, w.neighbour, w.neighbour_end, w.corner, self.track_energy)
+        (_, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n, stored_s,
+         worst) = kernel_module.contact_forces(
+            True, rows, overlap, n_x, n_y, signed, *self.compiled_arrays(), x, y, arm_x, arm_y, bodies.velocity,
+            bodies.angular_velocity, self.history.values, self.rows_in_force(), normal_fields, tangential_fields,
+            self.track_energy, normal_parameters, tangential_parameters, slip_from_elastic, dt, increment_dt,
+            self.max_overlap_fraction, force, moment, 0, self.history.values.shape[1])
+        return (rows, overlap, n_x, n_y, wall, normal_force, shear_force, point_x, point_y, work_n, work_s, stored_n,
+                stored_s, worst)
 
     def _second_body(self, rows: np.ndarray, overlap: np.ndarray, radius_a: np.ndarray):
         return None, None, None
